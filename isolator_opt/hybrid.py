@@ -221,7 +221,7 @@ def _hybrid_functions(structure: ModelStructure) -> _Functions:
     # -- inputs and rope (MODEL.md: e = r0 + z1 - (u(t) - u(0)), r0 = W / K_r(0))
     zf, dzf, _ = heave.expressions(t, p_heave)
     zf0, _, _ = heave.expressions(0.0, p_heave)
-    s, v = payout.expressions(t, p_payout)
+    s, v = payout.expressions(t, p_payout, (zf - zf0, dzf))
     K_r, dK_r, K_r0 = rope_stiffness(structure, P, s, v)
     r0 = (m1 + masses[0] + masses[1]) * g / K_r0
     du = dzf + v

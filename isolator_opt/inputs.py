@@ -65,14 +65,18 @@ class HarmonicHeave:
 
 @dataclass(frozen=True)
 class PiecewiseLinearPayout:
-    """Winch payout whose rate ``v(t)`` is piecewise linear through fixed node times.
+    """Winch payout: a piecewise-linear schedule plus feedback of the measured crane-tip heave rate.
 
-    ``v`` interpolates linearly between ``(times[k], v_k)`` and is held at the
-    last value after the last node; the payout ``s(t) = int_0^t v`` is its
-    exact integral (piecewise quadratic, continuously differentiable). One
-    node is a constant release velocity, as in the paper. The node
-    velocities (m/s) are the parameter slice, so a payout schedule can be
-    optimised without rebuilding the model.
+    The release velocity is ``v(t) = v_sched(t) + k dz_f/dt(t)``: ``v_sched``
+    interpolates linearly between ``(times[k], v_k)`` and is held at the last
+    value after the last node; ``k`` (dimensionless) is the heave feedback
+    gain (``k = -1`` would cancel the crane-tip motion at the hook, active
+    heave compensation; 0 is the paper's open-loop winch). The payout
+    ``s(t) = int_0^t v`` is its exact integral, piecewise quadratic plus
+    ``k (z_f(t) - z_f(0))``. One node and ``k = 0`` is a constant release
+    velocity, as in the paper. The node velocities (m/s) and the gain are
+    the parameter slice (in this order), so a payout schedule or a feedback
+    gain can be optimised without rebuilding the model.
     """
 
     times: tuple[float, ...]
@@ -85,17 +89,20 @@ class PiecewiseLinearPayout:
     @property
     def n_params(self) -> int:
         """Length of this input's parameter slice."""
-        return len(self.times)
+        return len(self.times) + 1
 
     def parameter_values(self, payout: Payout) -> list[float]:
-        """The parameter slice for ``payout``: node release velocities, m/s."""
+        """The parameter slice for ``payout``: node release velocities (m/s), then the heave feedback gain."""
         times, velocities = payout.nodes()
         if tuple(float(t) for t in times) != self.times:
             raise ValueError(f"payout node times {times} differ from the model's {self.times}")
-        return [float(v) for v in velocities]
+        return [float(v) for v in velocities] + [float(payout.heave_feedback_gain)]
 
-    def expressions(self, t: Any, p: Any) -> tuple[Any, Any]:
-        """Payout ``s`` (m, from 0 at t = 0) and release velocity ``v`` (m/s) at time ``t``."""
+    def expressions(self, t: Any, p: Any, heave: tuple[Any, Any] = (0, 0)) -> tuple[Any, Any]:
+        """Payout ``s`` (m, from 0 at t = 0) and release velocity ``v`` (m/s) at time ``t``.
+
+        ``heave`` is ``(z_f(t) - z_f(0), dz_f/dt(t))``, what the feedback term reads.
+        """
         times = self.times
         s = 0
         v = p[0]
@@ -106,4 +113,5 @@ class PiecewiseLinearPayout:
             s += p[k] * tau + 0.5 * slope * tau * tau
             v += slope * tau
         s += p[len(times) - 1] * ca.fmax(t - times[-1], 0)
-        return s, v
+        gain = p[len(times)]
+        return s + gain * heave[0], v + gain * heave[1]

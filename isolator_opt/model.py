@@ -322,7 +322,7 @@ def build_model(structure: ModelStructure) -> LandingModel:
     # -- inputs
     zf, dzf, _ = heave.expressions(t, p_heave)
     zf0, _, _ = heave.expressions(0.0, p_heave)
-    s, v = payout.expressions(t, p_payout)
+    s, v = payout.expressions(t, p_payout, (zf - zf0, dzf))
     K_r, dK_r, K_r0 = rope_stiffness(structure, P, s, v)
 
     # -- consistent initial state (at rest, plungers hanging on their extension stops)

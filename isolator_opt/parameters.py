@@ -133,7 +133,9 @@ class Payout:
     ``constant``: ``v = release_velocity`` from t = 0 (the paper), optionally
     reached by a linear ramp over ``ramp_time``;
     ``schedule``: v piecewise linear through ``(times[k], velocities[k])``,
-    held constant after the last node.
+    held constant after the last node. With either kind,
+    ``heave_feedback_gain * dz_f/dt`` is added to v (a winch that reacts to
+    the measured crane-tip motion).
     """
 
     kind: str = spec("-", "payout model", PAYOUT_KINDS, "constant")
@@ -141,6 +143,9 @@ class Payout:
     ramp_time: float = spec("s", "duration of the linear start ramp (0: abrupt, as the paper)", "nonnegative", 0.0)
     times: tuple[float, ...] = spec("s", "schedule node times, from 0, increasing", "increasing list", ())
     velocities: tuple[float, ...] = spec("m/s", "schedule node release velocities", "nonnegative list", ())
+    heave_feedback_gain: float = spec(
+        "-", "k in v = v_sched + k dz_f/dt: feedback of the measured crane-tip heave rate (0: open loop)", "finite", 0.0
+    )
 
     def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The payout as piecewise-linear velocity nodes (times s, velocities m/s)."""

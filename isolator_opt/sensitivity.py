@@ -1,0 +1,231 @@
+"""Forward parametric sensitivities of the landing DAE, integrated by IDAS as one augmented DAE.
+
+For design parameters ``w`` (a few entries of the model's parameter vector,
+each divided by a scale so that ``w`` is O(1)), the sensitivities
+``S = dx/dw`` and ``S_z = dz/dw`` obey the variational equations of the
+semi-explicit DAE ``x' = f(t, x, z, p)``, ``0 = g(t, x, z, p)``::
+
+    S'  = f_x S + f_z S_z + f_p E
+    0   = g_x S + g_z S_z + g_p E,       S(0) = dx0/dw,  S_z(0) = dz0/dw
+
+with ``E = dp/dw``. They are appended to the DAE and integrated in one plain
+IDAS run, with the sensitivities inside IDAS's error test; any output
+``y(t, x, z, p)`` then has ``dy/dw = y_x S + y_z S_z + y_p E`` on the grid.
+
+Why not casadi's own integrator sensitivities: measured here on the paper
+case (30 s, 6000 outputs, two parameters), the Jacobian through
+``casadi.integrator`` took 1.0 s, against 0.15 s for this augmented run and
+0.033 s for the plain simulation, and it fails at ``calc_ic`` when the
+per-state absolute tolerances (``abstolv``, which the contact gaps need) are
+set; CASADI-NOTES records wrong joint Jacobians (casadi issue 4383) and
+failing adjoints on this kind of DAE. The augmented system is plain IDAS,
+with nothing of casadi's sensitivity machinery in the path, and every
+derivative is still compared with finite differences in the tests.
+Nothing here prints or plots.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import SolverError
+from .model import ModelStructure, build_model
+from .simulate import BufferedFunction, _idas_options, _idas_status, output_grid
+
+SENSITIVITY_OUTPUTS = (
+    "a_G",
+    "v_G",
+    "theta_rate",
+    "delta",
+    "delta_rate",
+    "attach_velocity",
+    "platform_force",
+    "rope_tension",
+    "release_velocity",
+)
+"""Outputs whose derivatives the optimiser reads (see :data:`isolator_opt.model.OUTPUT_NAMES`)."""
+
+
+@dataclass(frozen=True)
+class Directions:
+    """The design parameters: model parameter names and the scale of each (w = p / scale)."""
+
+    names: tuple[str, ...]
+    scales: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.names) != len(self.scales) or not self.names:
+            raise ValueError("directions need one scale per name, and at least one name")
+
+    @property
+    def size(self) -> int:
+        """Number of design parameters."""
+        return len(self.names)
+
+
+@dataclass(frozen=True)
+class SensitivityRun:
+    """Outputs and their derivatives with respect to the design on the output grid.
+
+    ``values[name]`` is ``(r, N)``; ``jacobians[name]`` is ``(r, N, n_w)``
+    (per unit of the scaled design ``w``); ``r`` is 1 or 2 (B, C).
+    """
+
+    t: np.ndarray
+    values: dict[str, np.ndarray]
+    jacobians: dict[str, np.ndarray]
+    steps: int
+    wall_time_s: float
+
+
+@dataclass
+class _System:
+    dae: dict[str, Any]
+    initial: ca.Function
+    outputs: ca.Function
+    output_sizes: tuple[int, ...]
+
+
+@functools.lru_cache(maxsize=16)
+def _system(structure: ModelStructure, directions: Directions) -> _System:
+    model = build_model(structure)
+    dae = model.dae
+    t, x, z, p = dae["t"], dae["x"], dae["z"], dae["p"]
+    nx, nz, nw = x.numel(), z.numel(), directions.size
+    E = np.zeros((p.numel(), nw))
+    for j, (name, scale) in enumerate(zip(directions.names, directions.scales, strict=True)):
+        E[model.index(name), j] = scale
+    E = ca.DM(E)
+    S = ca.SX.sym("S", nx, nw)
+    Sz = ca.SX.sym("Sz", nz, nw)
+
+    def variation(expr: Any, x_: Any, z_: Any, p_: Any, S_: Any, Sz_: Any) -> Any:
+        return ca.jacobian(expr, x_) @ S_ + ca.jacobian(expr, z_) @ Sz_ + ca.jacobian(expr, p_) @ E
+
+    aug = {
+        "t": t,
+        "x": ca.vertcat(x, ca.vec(S)),
+        "z": ca.vertcat(z, ca.vec(Sz)),
+        "p": p,
+        "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
+        "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
+    }
+    ps = ca.SX.sym("p", p.numel())
+    x0, z0 = model.initial_state(ps)
+    initial = ca.Function(
+        "sensitivity_initial",
+        [ps],
+        [ca.vertcat(x0, ca.vec(ca.jacobian(x0, ps) @ E)), ca.vertcat(z0, ca.vec(ca.jacobian(z0, ps) @ E))],
+        ["p"],
+        ["x0", "z0"],
+    )
+    ins = model.outputs.sx_in()
+    values = model.outputs.call(ins)
+    names = model.outputs.name_out()
+    tt, xx, zz, pp = ins
+    Ss = ca.SX.sym("S", nx, nw)
+    Szs = ca.SX.sym("Sz", nz, nw)
+    out_exprs, sizes = [], []
+    for name in SENSITIVITY_OUTPUTS:
+        y = values[names.index(name)]
+        sizes.append(y.numel())
+        out_exprs += [y, ca.vec(variation(y, xx, zz, pp, Ss, Szs).T)]  # per point: w fastest, then rows
+    outputs = ca.Function(
+        "sensitivity_outputs",
+        [tt, ca.vertcat(xx, ca.vec(Ss)), ca.vertcat(zz, ca.vec(Szs)), pp],
+        out_exprs,
+        ["t", "x", "z", "p"],
+        [f"{kind}{name}" for name in SENSITIVITY_OUTPUTS for kind in ("", "d_")],
+    )
+    return _System(aug, initial, outputs, tuple(sizes))
+
+
+@functools.lru_cache(maxsize=16)
+def _integrator(
+    structure: ModelStructure,
+    directions: Directions,
+    duration: float,
+    interval: float,
+    reltol: float,
+    abstol: float,
+    max_num_steps: int,
+) -> BufferedFunction:
+    grid = output_grid(duration, interval)
+    opts = _idas_options(reltol, abstol, max_num_steps, False)
+    nw = directions.size
+    base = opts.pop("abstolv")
+    nx = len(base) - 2
+    # each sensitivity column has the units of its state per unit of w (w is O(1)): same tolerances
+    opts["abstolv"] = base[:nx] * (1 + nw) + base[nx:] * (1 + nw)
+    dae = _system(structure, directions).dae
+    return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
+
+
+@functools.lru_cache(maxsize=16)
+def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int) -> BufferedFunction:
+    fn = _system(structure, directions).outputs
+    return BufferedFunction(fn.map("sensitivity_outputs_map", "serial", n_points, [3], []))
+
+
+def simulate_sensitivities(
+    structure: ModelStructure,
+    p: np.ndarray,
+    directions: Directions,
+    *,
+    duration: float,
+    interval: float,
+    reltol: float,
+    abstol: float,
+    max_num_steps: int = 100000,
+) -> SensitivityRun:
+    """One landing with the derivatives of :data:`SENSITIVITY_OUTPUTS` with respect to the design.
+
+    Parameters
+    ----------
+    structure : ModelStructure
+        The model (as :func:`isolator_opt.model.build_model`).
+    p : ndarray
+        The full numerical parameter vector (:meth:`LandingModel.parameter_vector`).
+    directions : Directions
+        Which parameters are the design, and their scales.
+    duration, interval : float
+        Simulated time and output spacing, s.
+    reltol, abstol : float
+        IDAS tolerances (the sensitivities are in the error test).
+
+    Returns
+    -------
+    SensitivityRun
+
+    Raises
+    ------
+    SolverError
+        If IDAS fails; ``status`` holds its flag.
+    """
+    system = _system(structure, directions)
+    integrator = _integrator(structure, directions, duration, interval, reltol, abstol, max_num_steps)
+    start = time.perf_counter()
+    x0, z0 = (np.asarray(v).ravel() for v in system.initial(p))
+    try:
+        xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
+    except RuntimeError as err:
+        raise SolverError(f"IDAS (with sensitivities) failed: {err}", _idas_status(str(err))) from err
+    t = output_grid(duration, interval)
+    x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
+    z = np.hstack([z0[:, None], zf.reshape(-1, z0.size).T])
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+        raise SolverError("IDAS (with sensitivities) returned non-finite states", "NAN_STATE")
+    steps = int(integrator.stats()["nsteps"])
+    out = _mapped_outputs(structure, directions, t.size)(t=t, x=x, z=z, p=p)
+    nw = directions.size
+    values, jacobians = {}, {}
+    for k, (name, r) in enumerate(zip(SENSITIVITY_OUTPUTS, system.output_sizes, strict=True)):
+        values[name] = out[2 * k].reshape(t.size, r).T.copy()
+        jacobians[name] = out[2 * k + 1].reshape(t.size, r, nw).transpose(1, 0, 2).copy()
+    return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start)
