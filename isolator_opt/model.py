@@ -150,7 +150,7 @@ class LandingModel:
     structure : ModelStructure
     parameter_names : tuple of str
         Names of the entries of the parameter vector ``p`` (physical ones,
-        then ``heave_*`` and ``payout_v*``).
+        then ``heave_*``, ``payout_v*`` and ``payout_gain``).
     dae : dict
         ``{'t', 'x', 'z', 'p', 'ode', 'alg'}`` for ``casadi.integrator``.
     initial_state : casadi.Function
@@ -300,7 +300,7 @@ def build_model(structure: ModelStructure) -> LandingModel:
     names += tuple(
         f"heave_{kind}_{k}" for kind in ("amplitude", "frequency", "phase") for k in range(heave.n_components)
     )
-    names += tuple(f"payout_v{k}" for k in range(payout.n_params))
+    names += tuple(f"payout_v{k}" for k in range(len(payout.times))) + ("payout_gain",)
 
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 8)

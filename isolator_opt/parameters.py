@@ -29,6 +29,7 @@ DAMPING_LAWS = ("linear", "quadratic")
 MODEL_VARIANTS = ("derived", "paper")
 SEA_KINDS = ("sinusoid", "harmonics", "calm")
 PAYOUT_KINDS = ("constant", "schedule")
+OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
 
 
 def spec(unit: str, doc: str, check: str | tuple[str, ...] | None = None, default: Any = dataclasses.MISSING, **kw):
@@ -227,6 +228,76 @@ class Solver:
 
 
 @dataclass(frozen=True)
+class Optimize:
+    """What ``isolator-opt optimize`` designs, within which limits (ignored by ``simulate``).
+
+    ``size_isolator`` chooses K and C for each law of ``damping_laws`` and
+    minimises the peak |a_G| from the first touchdown on; ``payout_schedule``
+    chooses the release velocity at nodes every ``payout_node_interval`` up
+    to ``payout_nodes_until`` (and the heave feedback gain when
+    ``heave_feedback``) and minimises the peak |a_G| over the whole run;
+    ``codesign`` chooses both. Every design keeps |a_G| <= ``accel_limit``
+    over the whole run, the stroke within ``stroke - stroke_margin``, both
+    plungers on the platform from ``landing_horizon`` on, and the equipment
+    at rest (corner speeds <= ``rest_speed``, rope slack) over the last
+    second of the run.
+    """
+
+    kind: str = spec("-", "what to design", OPTIMIZE_KINDS, "size_isolator")
+    damping_laws: tuple[str, ...] = spec(
+        "-", "damping laws to design for (each solved, the best reported)", DAMPING_LAWS, ("linear", "quadratic")
+    )
+    stiffness_min: float = spec("N/m", "lower bound on the isolator stiffness K", "positive", 2e5)
+    stiffness_max: float = spec("N/m", "upper bound on the isolator stiffness K", "positive", 2e7)
+    damping_linear_min: float = spec("N s/m", "lower bound on C for the linear law", "positive", 1e4)
+    damping_linear_max: float = spec("N s/m", "upper bound on C for the linear law", "positive", 2e7)
+    damping_quadratic_min: float = spec("N s2/m2", "lower bound on C for the quadratic law", "positive", 1e4)
+    damping_quadratic_max: float = spec("N s2/m2", "upper bound on C for the quadratic law", "positive", 5e7)
+    stroke_margin: float = spec("m", "stroke to keep unused: compression <= stroke - margin", "nonnegative", 0.1)
+    accel_limit: float = spec("m/s2", "limit on |a_G| over the whole run (0.5 g)", "positive", 0.5 * GRAVITY)
+    rest_speed: float = spec(
+        "m/s", "largest corner speed over the last second that counts as at rest", "positive", 0.01
+    )
+    landing_horizon: float = spec(
+        "s", "both plungers on the platform from this time to the end of the run", "positive", 40.0
+    )
+    payout_node_interval: float = spec("s", "spacing of the payout schedule's velocity nodes", "positive", 4.0)
+    payout_nodes_until: float = spec("s", "last payout node (the velocity is held after it)", "positive", 24.0)
+    payout_start_from_rest: bool = spec("-", "the winch starts from 0 m/s (false: the first node is free)", None, True)
+    heave_feedback: bool = spec("-", "also design the gain k of v = v_sched + k dz_f/dt", None, False)
+    feedback_gain_min: float = spec("-", "lower bound on the heave feedback gain", "finite", -1.0)
+    feedback_gain_max: float = spec("-", "upper bound on the heave feedback gain", "finite", 1.0)
+    winch_speed_min: float = spec("m/s", "slowest release velocity (negative: the winch may haul in)", "finite", 0.0)
+    winch_speed_max: float = spec("m/s", "fastest release velocity", "positive", 0.2)
+    winch_accel_max: float = spec("m/s2", "largest rate of change of the release velocity", "positive", 0.05)
+    scenario_phases: int = spec(
+        "-", "wave phases optimised at once (evenly spaced from sea.phase); 1: the given phase", "integer>=1", 1
+    )
+    verify_phases: int = spec("-", "wave phases of the worst-case sweep that checks every design", "integer>=1", 36)
+    sample_interval: float = spec(
+        "s", "spacing of the samples of a_G that the peak is minimised over", "positive", 5e-3
+    )
+    stroke_sample_interval: float = spec(
+        "s", "spacing of the samples of the stroke and winch-speed limits", "positive", 0.02
+    )
+    touchdown_lead: float = spec(
+        "s", "size_isolator: the minimised window starts this long before the first touchdown", "nonnegative", 0.05
+    )
+    smoothing_factors: tuple[float, ...] = spec(
+        "-",
+        "continuation: smoothing scaled by each factor in turn, warm-started; ends at 1",
+        "positive list",
+        (4.0, 1.0),
+    )
+    reltol: float = spec(
+        "-", "IDAS relative tolerance inside the optimisation (100x below IPOPT's tol)", "positive", 1e-8
+    )
+    abstol: float = spec("-", "IDAS absolute tolerance inside the optimisation", "positive", 1e-10)
+    tol: float = spec("-", "IPOPT tolerance", "positive", 1e-6)
+    max_iterations: int = spec("-", "IPOPT iteration limit per continuation stage", "integer>=1", 200)
+
+
+@dataclass(frozen=True)
 class Model:
     """Which equations of motion to use."""
 
@@ -246,6 +317,7 @@ class Problem:
     smoothing: Smoothing = field(default_factory=Smoothing)
     solver: Solver = field(default_factory=Solver)
     model: Model = field(default_factory=Model)
+    optimize: Optimize = field(default_factory=Optimize)
 
     def replace(self, **sections: dict[str, Any]) -> Problem:
         """A copy with fields of sections replaced, e.g. ``replace(isolator={"stiffness": 2e5})``."""
@@ -284,7 +356,10 @@ def check_value(check: str | tuple[str, ...] | None, value: Any) -> str | None:
     if check is None:
         return None
     if isinstance(check, tuple):
-        return None if value in check else f"one of {', '.join(repr(c) for c in check)}"
+        allowed = ", ".join(repr(c) for c in check)
+        if isinstance(value, tuple):  # a list of names
+            return None if value and all(v in check for v in value) else f"a non-empty list of {allowed}"
+        return None if value in check else f"one of {allowed}"
     if check.endswith("list"):
         inner = check.removesuffix(" list")
         for v in value:

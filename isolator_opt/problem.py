@@ -38,7 +38,7 @@ from functools import cache
 from typing import Any, NamedTuple
 
 from .errors import ProblemError
-from .parameters import M_PER_MIN, Problem, check_value
+from .parameters import GRAVITY, M_PER_MIN, Problem, check_value
 
 __all__ = [
     "KIND_FIELDS",
@@ -77,6 +77,11 @@ UNIT_ALIASES: dict[str, dict[str, UnitAlias]] = {
     "payout": {
         "release_velocity_m_per_min": UnitAlias("release_velocity", M_PER_MIN, "m/min"),
         "velocities_m_per_min": UnitAlias("velocities", M_PER_MIN, "m/min"),
+    },
+    "optimize": {
+        "accel_limit_g": UnitAlias("accel_limit", GRAVITY, "g"),
+        "winch_speed_min_m_per_min": UnitAlias("winch_speed_min", M_PER_MIN, "m/min"),
+        "winch_speed_max_m_per_min": UnitAlias("winch_speed_max", M_PER_MIN, "m/min"),
     },
 }
 """Non-SI keys accepted per section: alias key -> (SI field, factor, unit)."""
@@ -182,7 +187,8 @@ def _coerce(source: str, dotted: str, hint: Any, value: Any) -> Any:
 
     float: int or float (not bool); int: int, or a float with an integral
     value (3.0 -> 3); bool: bool only; str: str only; tuple[float, ...]: an
-    array (list or tuple) of numbers, stored as a tuple of float.
+    array (list or tuple) of numbers, stored as a tuple of float; tuple[str, ...]:
+    an array of strings.
     """
     expected: str
     if hint is float:
@@ -213,6 +219,10 @@ def _coerce(source: str, dotted: str, hint: Any, value: Any) -> Any:
                 return tuple(float(v) for v in value)
             except OverflowError:
                 expected = "a list of finite numbers"
+    elif typing.get_origin(hint) is tuple and typing.get_args(hint) == (str, ...):
+        expected = "a list of strings"
+        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+            return tuple(value)
     else:  # pragma: no cover - a field type the loader does not know yet
         raise TypeError(f"{dotted}: unsupported field annotation {hint!r}")
     raise ProblemError(source, dotted, f"expected {expected}, got {value!r} ({type(value).__name__})", expected)
@@ -467,7 +477,10 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     Parameters
     ----------
     path : str or path-like
-        The problem file. It is named in every error message as given.
+        The problem file. It is named in every error message as given. A
+        top-level ``extends = "base.toml"`` (relative to the file) starts
+        from that file's values and changes only what this file sets (errors
+        in the base's entries name the base).
     overrides : sequence of str, optional
         ``section.key=value`` strings (see :func:`parse_override`), applied in
         order after the file; an override replaces the file's value of the
@@ -499,18 +512,9 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     are never dropped: an override the final kind does not use is an error.
     """
     source = os.fsdecode(os.fspath(path))
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemError(source, "", f"invalid TOML: {exc}") from exc
-    except OSError as exc:
-        raise ProblemError(source, "", f"cannot read the problem file: {exc.strerror or exc}") from exc
-
+    merged, origins = _read_with_base(source, ())
     parsed = [parse_override(text) for text in overrides]
 
-    merged: dict[str, Any] = {name: dict(t) if isinstance(t, Mapping) else t for name, t in data.items()}
-    origins: dict[tuple[str, str], str] = {}
     for section, key, value in parsed:
         table = merged.setdefault(section, {})
         if not isinstance(table, dict):
@@ -530,6 +534,68 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     return _build(merged, source, origins)
 
 
+EXTENDS_KEY = "extends"
+"""Top-level key of a problem file naming a base problem file (relative to it) whose values it changes."""
+
+
+def _read_toml(source: str) -> dict[str, Any]:
+    try:
+        with open(source, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(source, "", f"invalid TOML: {exc}") from exc
+    except OSError as exc:
+        raise ProblemError(source, "", f"cannot read the problem file: {exc.strerror or exc}") from exc
+
+
+def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any], dict[tuple[str, str], str]]:
+    """The file's tables merged over those of its ``extends`` base, and the origin of every base entry.
+
+    An entry of the file replaces the base's entry for the same field however
+    either is spelled, and a ``kind`` the file changes drops the base's
+    entries that only the base's kind uses.
+    """
+    data = _read_toml(source)
+    base_name = data.pop(EXTENDS_KEY, None)
+    merged: dict[str, Any] = {name: dict(t) if isinstance(t, Mapping) else t for name, t in data.items()}
+    if base_name is None:
+        return merged, {}
+    if not isinstance(base_name, str):
+        raise ProblemError(
+            source, EXTENDS_KEY, f"expected a file name, got {base_name!r}", "a path relative to this file"
+        )
+    base_path = os.path.join(os.path.dirname(source), base_name)
+    if os.path.abspath(base_path) in chain + (os.path.abspath(source),):
+        raise ProblemError(
+            source, EXTENDS_KEY, f"{base_name!r} extends itself (a cycle)", "a file that does not lead back here"
+        )
+    base, origins = _read_with_base(base_path, chain + (os.path.abspath(source),))
+    for key in {(sec, k) for sec, t in base.items() if isinstance(t, Mapping) for k in t}:
+        origins.setdefault(key, base_path)
+    for section, table in merged.items():
+        if not isinstance(table, Mapping) or not isinstance(base.get(section), dict):
+            base[section] = table
+            continue
+        target = base[section]
+        new_kind = table.get("kind")
+        if section in KIND_FIELDS and isinstance(new_kind, str) and new_kind in KIND_FIELDS[section]:
+            old_kind = target.get("kind", getattr(_defaults(section), "kind"))
+            for key in list(target):
+                found = _field_of(section, str(key))
+                kinds = KIND_FIELDS[section]
+                if found and old_kind in kinds and found[0] in kinds[old_kind] and found[0] not in kinds[new_kind]:
+                    del target[key]
+        for key, value in table.items():
+            field = _field_of(section, str(key))
+            for other in list(target):
+                other_field = _field_of(section, str(other))
+                if field is not None and other_field is not None and other_field[0] == field[0]:
+                    del target[other]
+            target[key] = value
+            origins.pop((section, str(key)), None)
+    return base, origins
+
+
 def _drop_for_new_kind(
     source: str, section: str, table: dict[str, Any], origins: Mapping[tuple[str, str], str], new_kind: Any
 ) -> None:
@@ -538,15 +604,17 @@ def _drop_for_new_kind(
     if not isinstance(new_kind, str) or new_kind not in kinds:
         return  # the bad kind is reported when the problem is built
     old_kind = table.get("kind", getattr(_defaults(section), "kind"))
-    if (section, "kind") in origins or not isinstance(old_kind, str) or old_kind not in kinds:
+    if origins.get((section, "kind")) == OVERRIDE_SOURCE or not isinstance(old_kind, str) or old_kind not in kinds:
         return  # only the file's own, valid kind licenses its entries
     for key in list(table):
         key = str(key)
-        if (section, key) in origins:
+        if origins.get((section, key)) == OVERRIDE_SOURCE:
             continue
         found = _field_of(section, key)
         if found and found[0] in kinds[old_kind] and found[0] not in kinds[new_kind]:
-            _check_entry(source, section, key, table[key])  # still validate what the file says
+            _check_entry(
+                origins.get((section, key), source), section, key, table[key]
+            )  # still validate what the file says
             del table[key]
 
 

@@ -1,0 +1,260 @@
+"""Design variables of the optimiser: which model parameters move, their bounds, and the problem they make.
+
+A design is a vector ``w`` of O(1) numbers, each a model parameter divided by
+its scale: the isolator stiffness K and damping C, the payout schedule's
+node velocities, the heave feedback gain. :class:`DesignSpace` maps ``w`` to
+the model's parameter names (for :mod:`isolator_opt.sensitivity`) and back to
+a :class:`~isolator_opt.parameters.Problem` (for the verification
+re-simulation). Nothing here integrates, prints or plots.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import ProblemError
+from .parameters import Problem
+from .sensitivity import Directions
+
+
+@dataclass(frozen=True)
+class DesignSpace:
+    """The variables of one design problem (one damping law).
+
+    Attributes
+    ----------
+    law : str
+        Damping law of the isolators.
+    names : tuple of str
+        Model parameter names (``K``, ``C``, ``payout_v0``..., ``payout_gain``).
+    labels : tuple of str
+        What each variable is, for reports (``stiffness``, ``damping``,
+        ``payout_velocity[k]``, ``heave_feedback_gain``).
+    units : tuple of str
+    scales, lower, upper, initial : ndarray
+        SI value = ``w * scale``; bounds and starting point in ``w``.
+    payout_times : tuple of float
+        Node times of the payout schedule (s); ``()`` when the payout is fixed.
+    """
+
+    law: str
+    names: tuple[str, ...]
+    labels: tuple[str, ...]
+    units: tuple[str, ...]
+    scales: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    initial: np.ndarray
+    payout_times: tuple[float, ...]
+
+    @property
+    def directions(self) -> Directions:
+        """The sensitivity directions of these variables."""
+        return Directions(self.names, tuple(float(s) for s in self.scales))
+
+    @property
+    def size(self) -> int:
+        """Number of variables."""
+        return len(self.names)
+
+    def has(self, name: str) -> bool:
+        """Whether model parameter ``name`` is a variable."""
+        return name in self.names
+
+    def values(self, w: np.ndarray) -> dict[str, float]:
+        """SI values of the variables, by model parameter name."""
+        return {n: float(v * s) for n, v, s in zip(self.names, w, self.scales, strict=True)}
+
+    def payout_velocity_indices(self) -> list[int]:
+        """Positions of the payout node velocities in ``w`` (in node order)."""
+        return [self.names.index(f"payout_v{k}") for k in range(len(self.payout_times))]
+
+    def problem(self, base: Problem, w: np.ndarray) -> Problem:
+        """``base`` with this design in it (the model of ``prepare(base)``)."""
+        values = self.values(w)
+        isolator: dict[str, Any] = {"damping_law": self.law}
+        if "K" in values:
+            isolator["stiffness"] = values["K"]
+        if "C" in values:
+            isolator["damping"] = values["C"]
+        changes: dict[str, dict[str, Any]] = {"isolator": isolator}
+        if self.payout_times:
+            velocities = tuple(values[f"payout_v{k}"] for k in range(len(self.payout_times)))
+            changes["payout"] = {"kind": "schedule", "times": self.payout_times, "velocities": velocities}
+        if "payout_gain" in values:
+            changes.setdefault("payout", {})["heave_feedback_gain"] = values["payout_gain"]
+        return base.replace(**changes)
+
+    def describe(self, w: np.ndarray) -> dict[str, Any]:
+        """The design as plain data: SI values with their names and units, and the damping law."""
+        values = self.values(w)
+        out: dict[str, Any] = {"damping_law": self.law}
+        if "K" in values:
+            out["stiffness_N_per_m"] = values["K"]
+        if "C" in values:
+            out["damping"] = values["C"]
+            out["damping_unit"] = "N s/m" if self.law == "linear" else "N s2/m2"
+        if self.payout_times:
+            out["payout_times_s"] = list(self.payout_times)
+            out["payout_velocities_m_per_s"] = [values[f"payout_v{k}"] for k in range(len(self.payout_times))]
+        if "payout_gain" in values:
+            out["heave_feedback_gain"] = values["payout_gain"]
+        return out
+
+
+def _check_bounds(source: str, problem: Problem) -> None:
+    o = problem.optimize
+    pairs = [
+        ("stiffness_min", "stiffness_max"),
+        ("damping_linear_min", "damping_linear_max"),
+        ("damping_quadratic_min", "damping_quadratic_max"),
+        ("feedback_gain_min", "feedback_gain_max"),
+        ("winch_speed_min", "winch_speed_max"),
+    ]
+    for lo, hi in pairs:
+        if getattr(o, lo) > getattr(o, hi):
+            raise ProblemError(source, f"optimize.{lo}", f"is above optimize.{hi}", f"<= optimize.{hi}")
+    if o.smoothing_factors and o.smoothing_factors[-1] != 1.0:
+        raise ProblemError(
+            source, "optimize.smoothing_factors", "must end at 1 (the problem's own smoothing)", "e.g. [4.0, 1.0]"
+        )
+    if o.kind != "size_isolator":
+        if o.payout_nodes_until < o.payout_node_interval:
+            raise ProblemError(
+                source, "optimize.payout_nodes_until", "is shorter than one node interval", ">= payout_node_interval"
+            )
+        if o.landing_horizon >= problem.solver.duration:
+            raise ProblemError(
+                source, "optimize.landing_horizon", "is not before the end of the run", "< solver.duration"
+            )
+    if o.scenario_phases > 1 and problem.sea.kind == "calm":
+        raise ProblemError(
+            source, "optimize.scenario_phases", "a calm sea has no wave phase", "1 with sea.kind = 'calm'"
+        )
+    if problem.solver.duration < 2.0:
+        raise ProblemError(source, "solver.duration", "too short to judge rest over the last second", ">= 2 s")
+
+
+def payout_node_times(problem: Problem) -> tuple[float, ...]:
+    """Node times of the designed payout schedule: 0, h, 2h, ... up to ``payout_nodes_until``."""
+    o = problem.optimize
+    n = int(math.floor(o.payout_nodes_until / o.payout_node_interval + 1e-9))
+    return tuple(k * o.payout_node_interval for k in range(n + 1))
+
+
+def _payout_velocity_at(problem: Problem, t: float) -> float:
+    times, velocities = problem.payout.nodes()
+    return float(np.interp(t, times, velocities))
+
+
+def design_space(problem: Problem, law: str, source: str = "<problem>") -> DesignSpace:
+    """The variables and bounds that ``problem.optimize`` asks for, for damping law ``law``.
+
+    Raises
+    ------
+    ProblemError
+        If the bounds are inconsistent (naming the key in ``source``).
+    """
+    _check_bounds(source, problem)
+    o = problem.optimize
+    names: list[str] = []
+    labels: list[str] = []
+    units: list[str] = []
+    scales: list[float] = []
+    lower: list[float] = []
+    upper: list[float] = []
+    initial: list[float] = []
+    times: tuple[float, ...] = ()
+    if o.kind in ("size_isolator", "codesign"):
+        c_lo, c_hi = (
+            (o.damping_linear_min, o.damping_linear_max)
+            if law == "linear"
+            else (
+                o.damping_quadratic_min,
+                o.damping_quadratic_max,
+            )
+        )
+        k0 = float(np.clip(problem.isolator.stiffness, o.stiffness_min, o.stiffness_max))
+        c0 = float(np.clip(problem.isolator.damping, c_lo, c_hi))
+        for name, label, unit, v0, lo, hi in (
+            ("K", "stiffness", "N/m", k0, o.stiffness_min, o.stiffness_max),
+            ("C", "damping", "N s/m" if law == "linear" else "N s2/m2", c0, c_lo, c_hi),
+        ):
+            names.append(name)
+            labels.append(label)
+            units.append(unit)
+            scales.append(v0)
+            lower.append(lo / v0)
+            upper.append(hi / v0)
+            initial.append(1.0)
+    if o.kind in ("payout_schedule", "codesign"):
+        times = payout_node_times(problem)
+        v_scale = max(abs(o.winch_speed_min), abs(o.winch_speed_max))
+        for k, t in enumerate(times):
+            v0 = float(np.clip(_payout_velocity_at(problem, t), o.winch_speed_min, o.winch_speed_max))
+            lo, hi = o.winch_speed_min, o.winch_speed_max
+            if k == 0 and o.payout_start_from_rest:
+                lo = hi = v0 = 0.0
+            elif k == 1 and o.payout_start_from_rest:
+                # reachable from rest within the acceleration limit
+                v0 = min(v0, o.winch_accel_max * o.payout_node_interval)
+            names.append(f"payout_v{k}")
+            labels.append(f"payout_velocity[{k}]")
+            units.append("m/s")
+            scales.append(v_scale)
+            lower.append(lo / v_scale)
+            upper.append(hi / v_scale)
+            initial.append(v0 / v_scale)
+        if o.heave_feedback:
+            names.append("payout_gain")
+            labels.append("heave_feedback_gain")
+            units.append("-")
+            scales.append(1.0)
+            lower.append(o.feedback_gain_min)
+            upper.append(o.feedback_gain_max)
+            initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
+    return DesignSpace(
+        law=law,
+        names=tuple(names),
+        labels=tuple(labels),
+        units=tuple(units),
+        scales=np.array(scales),
+        lower=np.array(lower),
+        upper=np.array(upper),
+        initial=np.array(initial),
+        payout_times=times,
+    )
+
+
+def prepare(problem: Problem, space: DesignSpace) -> Problem:
+    """``problem`` in the form the design space moves: its law, and a schedule payout on the design's nodes."""
+    return space.problem(problem, space.initial)
+
+
+def phase_shifted(problem: Problem, shift: float) -> Problem:
+    """The same sea ``shift`` rad later in the first component's cycle (all components shifted in time together)."""
+    sea = problem.sea
+    if sea.kind == "sinusoid":
+        return problem.replace(sea={"phase": sea.phase + shift})
+    if sea.kind == "harmonics":
+        f1 = sea.frequencies[0]
+        phases = tuple(ph + shift * f / f1 for ph, f in zip(sea.phases, sea.frequencies, strict=True))
+        return problem.replace(sea={"phases": phases})
+    return problem
+
+
+def scenario_shifts(count: int) -> list[float]:
+    """``count`` phase shifts evenly spaced over one wave cycle, from 0 (rad)."""
+    return [2.0 * math.pi * j / count for j in range(count)]
+
+
+def with_smoothing(problem: Problem, factor: float) -> Problem:
+    """``problem`` with its smoothing scaled by ``factor`` (1: unchanged), see :meth:`Smoothing.scaled`."""
+    if factor == 1.0:
+        return problem
+    return dataclasses.replace(problem, smoothing=problem.smoothing.scaled(factor))

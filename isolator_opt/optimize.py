@@ -1,0 +1,537 @@
+r"""IPOPT designs isolators and payout schedules: a minimax of the peak |a_G| by single shooting.
+
+Formulation (one damping law; scenarios ``s`` = wave phases sharing the design)::
+
+    min   sigma                                  (peak |a_G| in g)
+    w, sigma
+    s.t.  -sigma <= a_G(t_i; w, s) / g <= sigma  every sample t_i of the minimised window
+          |a_G(t_i)| <= accel_limit              every other sample (the whole run)
+          sigma <= accel_limit / g
+          delta_B, delta_C (t_j) <= S - margin   (no end-stop impact)
+          corner speeds <= rest_speed over the last second, rope tension <= 1 % of
+          the weight at the end                  (at rest on the isolators)
+          platform force >= half the plunger's weight from the landing horizon on
+          winch speed and acceleration limits    (payout designs)
+          bounds on K, C, node velocities, feedback gain
+
+with ``a_G`` and the rest sampled from one IDAS run per scenario of the
+smooth DAE and its forward sensitivities (:mod:`isolator_opt.sensitivity`).
+The minimised window starts just before the first touchdown when only the
+isolators are designed (the start transient does not depend on them) and at
+t = 0 when the payout is designed.
+
+Why single shooting and not multiple shooting or collocation: the design has
+2 to 10 variables while the state trajectory has contact spikes a fraction of
+a millisecond long; a shooting node or a collocation element would have to
+resolve them (CASADI-NOTES: collocation of this DAE with 600 elements
+stalled, multiple shooting needed node states warm-started from a
+simulation), whereas IDAS's own step control resolves them for free and the
+sensitivity run costs about 4.5 simulations (measured). The Jacobian comes
+from our sensitivity DAE through a ``casadi.Callback``, not from casadi's
+integrator derivatives (see :mod:`isolator_opt.sensitivity` for why).
+
+The contact smoothing is continued: the NLP is solved with the smoothing
+scaled by each of ``optimize.smoothing_factors`` in turn (ending at 1, the
+problem's own), each solve warm-started from the last, and every solve is
+kept in the history. Nothing here prints or plots.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .design import DesignSpace, phase_shifted, scenario_shifts, with_smoothing
+from .errors import SolverError
+from .model import ModelStructure, build_model
+from .parameters import GRAVITY, Problem
+from .results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
+from .sensitivity import SensitivityRun, simulate_sensitivities
+from .verification import REST_WINDOW
+
+IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT return statuses that count as converged."""
+
+
+@dataclass
+class _Rows:
+    """Which samples of which output form which block of the constraint vector (one scenario)."""
+
+    objective: np.ndarray  # sample indices of the minimised window
+    limit: np.ndarray  # samples outside it, |a| <= limit
+    stroke: np.ndarray
+    landed: np.ndarray
+    rest: np.ndarray
+
+
+@dataclass
+class _Scenario:
+    problem: Problem
+    p: np.ndarray
+    rows: _Rows | None = None
+
+
+class LandingEvaluator:
+    """The sampled constraint functions of all scenarios and their Jacobian, for one design space.
+
+    ``evaluate(w)`` returns ``(y, dy/dw)``; the last ``w`` is cached, so that
+    IPOPT's function and Jacobian calls at the same point cost one run per
+    scenario.
+    """
+
+    def __init__(self, problem: Problem, space: DesignSpace, shifts: list[float]) -> None:
+        self.problem = problem
+        self.space = space
+        self.structure = ModelStructure.from_problem(problem)
+        model = build_model(self.structure)
+        self.scenarios = []
+        for shift in shifts:
+            scenario = phase_shifted(problem, shift)
+            self.scenarios.append(_Scenario(scenario, model.parameter_vector(scenario)))
+        self.indices = [model.index(n) for n in space.names]
+        o = problem.optimize
+        self.stride = max(1, int(round(o.stroke_sample_interval / o.sample_interval)))
+        self.t: np.ndarray | None = None
+        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.runs = 0
+        self.run_time = 0.0
+        self.failures = 0
+
+    # ----------------------------------------------------------------- runs
+    def _run(self, scenario: _Scenario, w: np.ndarray) -> SensitivityRun:
+        o = self.problem.optimize
+        p = scenario.p.copy()
+        p[self.indices] = w * self.space.scales
+        start = time.perf_counter()
+        try:
+            for factor in (1.0, 10.0):  # as simulate(): one retry 10x tighter
+                try:
+                    run = simulate_sensitivities(
+                        self.structure,
+                        p,
+                        self.space.directions,
+                        duration=self.problem.solver.duration,
+                        interval=o.sample_interval,
+                        reltol=o.reltol / factor,
+                        abstol=o.abstol / factor,
+                        max_num_steps=self.problem.solver.max_num_steps,
+                    )
+                    break
+                except SolverError:
+                    if factor != 1.0:
+                        raise
+        finally:
+            self.runs += 1
+            self.run_time += time.perf_counter() - start
+        self.t = run.t
+        return run
+
+    def set_windows(self, w: np.ndarray) -> None:
+        """Fix each scenario's sample rows from a run at ``w`` (the window starts at its first touchdown)."""
+        o = self.problem.optimize
+        minimise_from_start = o.kind != "size_isolator"
+        weights = np.array(self.problem.plunger_weights)
+        for scenario in self.scenarios:
+            run = self._run(scenario, w)
+            t = run.t
+            n = t.size
+            if minimise_from_start:
+                start = 0
+            else:
+                down = np.any(run.values["platform_force"] > CONTACT_FRACTION * weights[:, None], axis=0)
+                first = int(np.argmax(down)) if down.any() else n - 1
+                start = int(np.searchsorted(t, t[first] - o.touchdown_lead))
+            coarse = np.arange(0, n, self.stride)
+            if coarse[-1] != n - 1:
+                coarse = np.append(coarse, n - 1)
+            scenario.rows = _Rows(
+                objective=np.arange(start, n),
+                limit=np.arange(0, start),
+                stroke=coarse,
+                landed=coarse[t[coarse] >= o.landing_horizon] if minimise_from_start else np.array([], dtype=int),
+                rest=coarse[t[coarse] >= t[-1] - REST_WINDOW],
+            )
+        self._cache = None
+
+    # ------------------------------------------------------------ functions
+    def blocks(self) -> list[tuple[str, int, int, float, float]]:
+        """The constraint vector's blocks: (name, scenario, length, lower, upper) in order (y units)."""
+        o = self.problem.optimize
+        g = GRAVITY
+        out = []
+        payout = bool(self.space.payout_times) or self.space.has("payout_gain")
+        for k, s in enumerate(self.scenarios):
+            r = s.rows
+            assert r is not None, "set_windows first"
+            stroke_limit = 1.0 - o.stroke_margin / self.problem.isolator.stroke
+            out += [
+                ("objective", k, r.objective.size, -np.inf, np.inf),
+                ("accel_limit", k, r.limit.size, -o.accel_limit / g, o.accel_limit / g),
+                ("stroke_B", k, r.stroke.size, -np.inf, stroke_limit),
+                ("stroke_C", k, r.stroke.size, -np.inf, stroke_limit),
+                ("rest_speed_B", k, r.rest.size, -1.0, 1.0),
+                ("rest_speed_C", k, r.rest.size, -1.0, 1.0),
+                ("rope_slack", k, 1, -np.inf, SLACK_TENSION_FRACTION),
+                ("landed_B", k, r.landed.size, CONTACT_FRACTION, np.inf),
+                ("landed_C", k, r.landed.size, CONTACT_FRACTION, np.inf),
+            ]
+            if payout:
+                v_scale = max(abs(o.winch_speed_min), abs(o.winch_speed_max))
+                out.append(("winch_speed", k, r.stroke.size, o.winch_speed_min / v_scale, o.winch_speed_max / v_scale))
+        return out
+
+    def evaluate(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Constraint values ``y`` (scaled, see :meth:`blocks`) and their Jacobian ``(len(y), n_w)``."""
+        w = np.asarray(w, dtype=float).ravel()
+        if self._cache is not None and np.array_equal(self._cache[0], w):
+            return self._cache[1], self._cache[2]
+        o = self.problem.optimize
+        weights = np.array(self.problem.plunger_weights)
+        weight = self.problem.total_mass * GRAVITY
+        S = self.problem.isolator.stroke
+        payout = bool(self.space.payout_times) or self.space.has("payout_gain")
+        v_scale = max(abs(o.winch_speed_min), abs(o.winch_speed_max))
+        ys, js = [], []
+        for scenario in self.scenarios:
+            try:
+                run = self._run(scenario, w)
+            except SolverError:
+                # a trial point IDAS cannot integrate: non-finite values make IPOPT
+                # cut its step back (an evaluation error), as for any undefined point
+                self.failures += 1
+                n_y = sum(b[2] for b in self.blocks())
+                return np.full(n_y, np.nan), np.zeros((n_y, self.space.size))
+            r = scenario.rows
+            assert r is not None, "set_windows first"
+            V, J = run.values, run.jacobians
+            pieces = [
+                (V["a_G"][0, r.objective] / GRAVITY, J["a_G"][0, r.objective] / GRAVITY),
+                (V["a_G"][0, r.limit] / GRAVITY, J["a_G"][0, r.limit] / GRAVITY),
+                (V["delta"][0, r.stroke] / S, J["delta"][0, r.stroke] / S),
+                (V["delta"][1, r.stroke] / S, J["delta"][1, r.stroke] / S),
+                (V["attach_velocity"][0, r.rest] / o.rest_speed, J["attach_velocity"][0, r.rest] / o.rest_speed),
+                (V["attach_velocity"][1, r.rest] / o.rest_speed, J["attach_velocity"][1, r.rest] / o.rest_speed),
+                (V["rope_tension"][0, -1:] / weight, J["rope_tension"][0, -1:] / weight),
+                (V["platform_force"][0, r.landed] / weights[0], J["platform_force"][0, r.landed] / weights[0]),
+                (V["platform_force"][1, r.landed] / weights[1], J["platform_force"][1, r.landed] / weights[1]),
+            ]
+            if payout:
+                pieces.append(
+                    (V["release_velocity"][0, r.stroke] / v_scale, J["release_velocity"][0, r.stroke] / v_scale)
+                )
+            for y, jac in pieces:
+                ys.append(y)
+                js.append(jac.reshape(y.size, self.space.size))
+        y = np.concatenate(ys)
+        jac = np.vstack(js)
+        self._cache = (w.copy(), y, jac)
+        return y, jac
+
+    def peak(self, w: np.ndarray) -> float:
+        """Largest |a_G| / g over the minimised windows of all scenarios (the NLP's objective at ``w``)."""
+        y, _ = self.evaluate(w)
+        vals = []
+        offset = 0
+        for name, _, n, _, _ in self.blocks():
+            if name == "objective" and n:
+                vals.append(np.max(np.abs(y[offset : offset + n])))
+            offset += n
+        return float(max(vals)) if vals else 0.0
+
+
+class _Constraints(ca.Callback):
+    """``y(w)`` of a :class:`LandingEvaluator` as a CasADi Function with an exact (sensitivity) Jacobian."""
+
+    def __init__(self, evaluator: LandingEvaluator, n_y: int) -> None:
+        ca.Callback.__init__(self)
+        self.evaluator = evaluator
+        self.n_w = evaluator.space.size
+        self.n_y = n_y
+        self._jac: _ConstraintJacobian | None = None
+        self.construct("landing_constraints", {"enable_fd": False})
+
+    def get_n_in(self) -> int:
+        return 1
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n_w, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n_y, 1)
+
+    def eval(self, arg: list[Any]) -> list[Any]:
+        y, _ = self.evaluator.evaluate(np.array(arg[0]).ravel())
+        return [ca.DM(y)]
+
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(self, name: str, inames: list[str], onames: list[str], opts: dict[str, Any]) -> ca.Function:
+        self._jac = _ConstraintJacobian(name, self.evaluator, self.n_w, self.n_y, opts)
+        return self._jac
+
+
+class _ConstraintJacobian(ca.Callback):
+    def __init__(self, name: str, evaluator: LandingEvaluator, n_w: int, n_y: int, opts: dict[str, Any]) -> None:
+        ca.Callback.__init__(self)
+        self.evaluator = evaluator
+        self.n_w = n_w
+        self.n_y = n_y
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        return 2
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n_w, 1) if i == 0 else ca.Sparsity(self.n_y, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n_y, self.n_w)
+
+    def eval(self, arg: list[Any]) -> list[Any]:
+        _, jac = self.evaluator.evaluate(np.array(arg[0]).ravel())
+        return [ca.DM(jac)]
+
+
+@dataclass
+class StageRecord:
+    """One IPOPT solve of the continuation."""
+
+    smoothing_factor: float
+    status: str
+    success: bool
+    iterations: int
+    objective_g: float
+    design: list[float]
+    wall_time_s: float
+    simulations: int
+    failed_simulations: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data."""
+        return dict(self.__dict__)
+
+
+@dataclass
+class SolveResult:
+    """The outcome of the continuation for one design space."""
+
+    space: DesignSpace
+    w: np.ndarray
+    objective_g: float
+    converged: bool
+    status: str
+    iterations: int
+    wall_time_s: float
+    history: list[StageRecord] = field(default_factory=list)
+    problem: Problem | None = None
+    """the base problem with the design in it (unsmoothed continuation end point)"""
+
+
+def _linear_payout_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[list[Any], list[float], list[float]]:
+    """Winch acceleration limits between payout nodes, as linear constraints on ``w``."""
+    o = problem.optimize
+    rows: list[Any] = []
+    lo: list[float] = []
+    hi: list[float] = []
+    if not space.payout_times:
+        return rows, lo, hi
+    idx = space.payout_velocity_indices()
+    h = o.payout_node_interval
+    rate: list[Any] = [(w[idx[k + 1]] - w[idx[k]]) * space.scales[idx[k]] / h for k in range(len(idx) - 1)]
+    if space.has("payout_gain"):
+        # |dv/dt| <= |v_sched'| + |k| max|d2z_f/dt2| <= a_max: both signs of both terms
+        amax_heave = sum(a * (2 * np.pi * f) ** 2 for a, f, _ in problem.sea.components())
+        g = w[space.names.index("payout_gain")] * amax_heave
+        for r in rate:
+            for sign in (1.0, -1.0):
+                rows += [r + sign * g]
+                lo.append(-o.winch_accel_max)
+                hi.append(o.winch_accel_max)
+        if not rate:
+            rows.append(g)
+            lo.append(-o.winch_accel_max)
+            hi.append(o.winch_accel_max)
+    else:
+        rows += rate
+        lo += [-o.winch_accel_max] * len(rate)
+        hi += [o.winch_accel_max] * len(rate)
+    return rows, lo, hi
+
+
+def _ipopt_options(problem: Problem, warm: bool) -> dict[str, Any]:
+    o = problem.optimize
+    ipopt: dict[str, Any] = {
+        "tol": o.tol,
+        # the sampled peak of a touchdown spike moves non-smoothly between samples as
+        # the design changes (linear law), so the dual infeasibility stalls near 1e-3
+        # while the objective no longer moves: accept 5 iterations in a row of
+        # relative objective change < 1e-4 with the constraints satisfied (reported
+        # as Solved_To_Acceptable_Level, never as Solve_Succeeded)
+        "acceptable_tol": 1e-2,
+        "acceptable_obj_change_tol": 1e-4,
+        "acceptable_iter": 5,
+        "constr_viol_tol": 1e-6,
+        "max_iter": o.max_iterations,
+        "hessian_approximation": "limited-memory",
+        "print_level": 0,
+        "sb": "yes",
+        # the start is feasible and the epigraph has one row per sample (thousands):
+        # with IPOPT's default mu (0.1) their barrier outweighs the objective and
+        # pushed sigma up to its bound (measured, linear law); a small fixed mu does not
+        "mu_strategy": "monotone",
+        "mu_init": 1e-6,
+    }
+    if warm:
+        ipopt.update(
+            {
+                "warm_start_init_point": "yes",
+                "warm_start_bound_push": 1e-6,
+                "warm_start_mult_bound_push": 1e-6,
+            }
+        )
+    return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+
+
+def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | None = None) -> SolveResult:
+    """Solve the minimax design NLP for one design space by IPOPT, with continuation on the smoothing.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem, already in the design space's form (:func:`isolator_opt.design.prepare`).
+    space : DesignSpace
+    shifts : list of float, optional
+        Wave phase shifts of the scenarios (rad); default from
+        ``optimize.scenario_phases``.
+
+    Returns
+    -------
+    SolveResult
+        The last stage's design; ``converged`` only if every stage's IPOPT
+        status is a success (:data:`IPOPT_SUCCESS`).
+
+    Raises
+    ------
+    SolverError
+        If IDAS fails inside the optimisation (status: its flag).
+    """
+    o = problem.optimize
+    if shifts is None:
+        shifts = scenario_shifts(o.scenario_phases)
+    w = space.initial.copy()
+    history: list[StageRecord] = []
+    lam_x = lam_g = None
+    sigma = None
+    start_all = time.perf_counter()
+    n_rows_prev = None
+    for factor in o.smoothing_factors:
+        stage_problem = with_smoothing(problem, factor)
+        evaluator = LandingEvaluator(stage_problem, space, shifts)
+        t0 = time.perf_counter()
+        try:
+            evaluator.set_windows(w)
+        except SolverError as err:
+            # the last stage's design cannot be integrated with sensitivities at this
+            # smoothing: the continuation stops here, and the result is not converged
+            history.append(
+                StageRecord(
+                    factor,
+                    f"Start_Point_Simulation_Failed ({err.status})",
+                    False,
+                    0,
+                    float("nan"),
+                    list(map(float, w * space.scales)),
+                    time.perf_counter() - t0,
+                    evaluator.runs,
+                    1,
+                )
+            )
+            break
+        blocks = evaluator.blocks()
+        n_y = sum(b[2] for b in blocks)
+        cb = _Constraints(evaluator, n_y)
+        wv = ca.MX.sym("w", space.size)
+        sv = ca.MX.sym("sigma")
+        y = cb(wv)
+        g_parts, lbg, ubg = [], [], []
+        offset = 0
+        for name, _, n, lo, hi in blocks:
+            if n == 0:
+                continue
+            part = y[offset : offset + n]
+            if name == "objective":
+                g_parts += [part - sv, part + sv]
+                lbg += [-np.inf] * n + [0.0] * n
+                ubg += [0.0] * n + [np.inf] * n
+            else:
+                g_parts.append(part)
+                lbg += [lo] * n
+                ubg += [hi] * n
+            offset += n
+        rows, lo_rows, hi_rows = _linear_payout_rows(stage_problem, space, wv)
+        g_parts += rows
+        lbg += lo_rows
+        ubg += hi_rows
+        nlp = {"x": ca.vertcat(wv, sv), "f": sv, "g": ca.vertcat(*g_parts)}
+        warm = lam_x is not None and n_rows_prev == len(lbg)
+        solver = ca.nlpsol("design", "ipopt", nlp, _ipopt_options(stage_problem, warm))
+        peak0 = evaluator.peak(w)
+        s0 = min(peak0, o.accel_limit / GRAVITY * (1 - 1e-3)) if sigma is None else max(sigma, peak0)
+        args: dict[str, Any] = {
+            "x0": np.append(w, s0),
+            "lbx": np.append(space.lower, 0.0),
+            "ubx": np.append(space.upper, o.accel_limit / GRAVITY),
+            "lbg": np.array(lbg),
+            "ubg": np.array(ubg),
+        }
+        if warm:
+            args["lam_x0"] = lam_x
+            args["lam_g0"] = lam_g
+        runs0 = evaluator.runs
+        try:
+            sol = solver(**args)
+        except RuntimeError as err:  # a Callback's SolverError surfaces through casadi as RuntimeError
+            raise SolverError(f"the optimisation's simulation failed: {err}", "IDAS_FAILED") from err
+        stats = solver.stats()
+        x = np.array(sol["x"]).ravel()
+        w, sigma = x[:-1], float(x[-1])
+        lam_x, lam_g = np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel()
+        n_rows_prev = len(lbg)
+        status = str(stats["return_status"])
+        history.append(
+            StageRecord(
+                smoothing_factor=factor,
+                status=status,
+                success=status in IPOPT_SUCCESS,
+                iterations=int(stats["iter_count"]),
+                objective_g=sigma,
+                design=list(map(float, w * space.scales)),
+                wall_time_s=time.perf_counter() - t0,
+                simulations=evaluator.runs - runs0,
+                failed_simulations=evaluator.failures,
+            )
+        )
+    if sigma is None:
+        raise SolverError(f"IDAS failed at the starting design: {history[0].status}", "START_POINT_FAILED")
+    return SolveResult(
+        space=space,
+        w=w,
+        objective_g=sigma,
+        converged=all(h.success for h in history),
+        status=history[-1].status,
+        iterations=sum(h.iterations for h in history),
+        wall_time_s=time.perf_counter() - start_all,
+        history=history,
+        problem=space.problem(problem, w),
+    )
