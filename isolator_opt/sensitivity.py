@@ -92,8 +92,42 @@ class _System:
     output_sizes: tuple[int, ...]
 
 
+def _block_diagonal_dae(dae: dict[str, Any], E: ca.DM, nw: int) -> dict[str, Any]:
+    """The augmented DAE with the variational coefficients behind ``stop_diff`` (MX).
+
+    The Jacobian IDAS iterates with is then block diagonal (the DAE's own for
+    the states and for every sensitivity column, as SUNDIALS's simultaneous
+    corrector). With the exact Jacobian the terms ``f_xx S`` couple the
+    blocks, and at some touchdowns, where S changes fast, the Newton
+    iteration fails (IDA_CONV_FAIL at h ~ 1e-16; measured for payout
+    directions). This form fails at other touchdowns and costs about 2.6x
+    (MX), so it is the fallback, not the default.
+    """
+    t, x, z, p = dae["t"], dae["x"], dae["z"], dae["p"]
+    nx, nz = x.numel(), z.numel()
+    res = ca.vertcat(dae["ode"], dae["alg"])
+    coeffs = ca.Function(
+        "variational_coefficients",
+        [t, x, z, p],
+        [ca.jacobian(res, x), ca.jacobian(res, z), ca.jacobian(res, p) @ E],
+    )
+    tm, xm, zm, pm = ca.MX.sym("t"), ca.MX.sym("x", nx), ca.MX.sym("z", nz), ca.MX.sym("p", p.numel())
+    Sm, Szm = ca.MX.sym("S", nx, nw), ca.MX.sym("Sz", nz, nw)
+    A, B, Cp = (ca.stop_diff(c, 1) for c in coeffs(tm, xm, zm, pm))
+    dres = A @ Sm + B @ Szm + Cp
+    ode, alg = ca.Function("landing_residual", [t, x, z, p], [dae["ode"], dae["alg"]])(tm, xm, zm, pm)
+    return {
+        "t": tm,
+        "x": ca.vertcat(xm, ca.vec(Sm)),
+        "z": ca.vertcat(zm, ca.vec(Szm)),
+        "p": pm,
+        "ode": ca.vertcat(ode, ca.vec(dres[:nx, :])),
+        "alg": ca.vertcat(alg, ca.vec(dres[nx:, :])),
+    }
+
+
 @functools.lru_cache(maxsize=16)
-def _system(structure: ModelStructure, directions: Directions) -> _System:
+def _system(structure: ModelStructure, directions: Directions, block_diagonal: bool = False) -> _System:
     model = build_model(structure)
     dae = model.dae
     t, x, z, p = dae["t"], dae["x"], dae["z"], dae["p"]
@@ -108,14 +142,17 @@ def _system(structure: ModelStructure, directions: Directions) -> _System:
     def variation(expr: Any, x_: Any, z_: Any, p_: Any, S_: Any, Sz_: Any) -> Any:
         return ca.jacobian(expr, x_) @ S_ + ca.jacobian(expr, z_) @ Sz_ + ca.jacobian(expr, p_) @ E
 
-    aug = {
-        "t": t,
-        "x": ca.vertcat(x, ca.vec(S)),
-        "z": ca.vertcat(z, ca.vec(Sz)),
-        "p": p,
-        "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
-        "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
-    }
+    if block_diagonal:
+        aug = _block_diagonal_dae(dae, E, nw)
+    else:
+        aug = {
+            "t": t,
+            "x": ca.vertcat(x, ca.vec(S)),
+            "z": ca.vertcat(z, ca.vec(Sz)),
+            "p": p,
+            "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
+            "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
+        }
     ps = ca.SX.sym("p", p.numel())
     x0, z0 = model.initial_state(ps)
     initial = ca.Function(
@@ -155,6 +192,7 @@ def _integrator(
     reltol: float,
     abstol: float,
     max_num_steps: int,
+    block_diagonal: bool,
 ) -> BufferedFunction:
     grid = output_grid(duration, interval)
     opts = _idas_options(reltol, abstol, max_num_steps, False)
@@ -163,7 +201,7 @@ def _integrator(
     nx = len(base) - 2
     # each sensitivity column has the units of its state per unit of w (w is O(1)): same tolerances
     opts["abstolv"] = base[:nx] * (1 + nw) + base[nx:] * (1 + nw)
-    dae = _system(structure, directions).dae
+    dae = _system(structure, directions, block_diagonal).dae
     return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
 
 
@@ -209,13 +247,20 @@ def simulate_sensitivities(
         If IDAS fails; ``status`` holds its flag.
     """
     system = _system(structure, directions)
-    integrator = _integrator(structure, directions, duration, interval, reltol, abstol, max_num_steps)
     start = time.perf_counter()
     x0, z0 = (np.asarray(v).ravel() for v in system.initial(p))
-    try:
-        xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
-    except RuntimeError as err:
-        raise SolverError(f"IDAS (with sensitivities) failed: {err}", _idas_status(str(err))) from err
+    failure = None
+    for block_diagonal in (False, True):
+        integrator = _integrator(
+            structure, directions, duration, interval, reltol, abstol, max_num_steps, block_diagonal
+        )
+        try:
+            xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
+            break
+        except RuntimeError as err:
+            failure = err
+    else:
+        raise SolverError(f"IDAS (with sensitivities) failed: {failure}", _idas_status(str(failure))) from failure
     t = output_grid(duration, interval)
     x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
     z = np.hstack([z0[:, None], zf.reshape(-1, z0.size).T])

@@ -433,4 +433,6 @@ def test_paper_problem_file_sets_every_key():
         for key in table:
             alias = UNIT_ALIASES.get(section, {}).get(key)
             given.add(f"{section}.{alias.field if alias else key}")
-    assert given == all_dotted_fields(), f"not set explicitly: {sorted(all_dotted_fields() - given)}"
+    # [optimize] is what the optimisation problem files (extends = "paper.toml") add
+    expected = {k for k in all_dotted_fields() if not k.startswith("optimize.")}
+    assert given == expected, f"not set explicitly: {sorted(expected - given)}"

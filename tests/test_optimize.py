@@ -1,0 +1,229 @@
+"""The optimiser: its derivatives, its optimum against a brute-force grid, its reporting.
+
+Tolerances, with their reasons:
+
+- sensitivities against central finite differences of the same IDAS model:
+  3 % of the largest derivative at every sample, 1.5 % at 99 % of them (both
+  runs are at reltol 1e-8, the finite differences from plain runs whose error
+  test leaves out the sensitivities: measured up to 1 % on slowly varying
+  derivatives; the step sequences differ
+  most on the touchdown spikes, a fraction of a millisecond long: measured
+  up to 2 % there) (both are integrated at reltol 1e-8 with
+  different step sequences; a touchdown spike's samples differ by ~1e-3 of
+  their size between the two runs);
+- the sampled peak's derivative against finite differences of plain IDAS
+  re-simulations: 1 % (both at reltol 1e-8);
+- the optimum against the grid: no grid point that satisfies the constraints
+  may beat it by more than 0.5 % (the verification's own accuracy).
+"""
+
+from __future__ import annotations
+
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from isolator_opt.cli import main
+from isolator_opt.design import design_space, prepare
+from isolator_opt.design_study import run_design_study, tight, verify
+from isolator_opt.errors import ProblemError
+from isolator_opt.model import ModelStructure, build_model
+from isolator_opt.optimize import LandingEvaluator
+from isolator_opt.problem import load_problem
+from isolator_opt.sensitivity import Directions, simulate_sensitivities
+from isolator_opt.simulate import _idas_options, output_grid, simulate
+from isolator_opt.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
+
+from .conftest import ROOT
+
+PROBLEMS = ROOT / "problems"
+
+
+def _plain_outputs(model, p, duration, interval=5e-3):
+    """The outputs of a plain IDAS run (no sensitivities) on the grid, t = 0 included."""
+    grid = output_grid(duration, interval)
+    integrator = ca.integrator("fd", "idas", model.dae, 0.0, grid[1:], _idas_options(1e-8, 1e-10, 100000, False))
+    x0, z0 = model.initial_state(p)
+    run = integrator(x0=x0, z0=z0, p=p)
+    xs = ca.horzcat(x0, run["xf"])
+    zs = ca.horzcat(z0, run["zf"])
+    values = model.outputs.map(grid.size)(ca.DM(grid).T, xs, zs, ca.repmat(ca.DM(p), 1, grid.size))
+    return {name: np.array(v) for name, v in zip(model.outputs.name_out(), values, strict=True)}
+
+
+def _fd_check(problem, names, scales, keys, duration=30.0):
+    structure = ModelStructure.from_problem(problem)
+    model = build_model(structure)
+    p0 = model.parameter_vector(problem)
+    directions = Directions(names, scales)
+    kw = {"duration": duration, "interval": 5e-3, "reltol": 1e-8, "abstol": 1e-10}
+    run = simulate_sensitivities(structure, p0, directions, **kw)
+    h = 1e-4
+    for j, name in enumerate(names):
+        step = np.zeros_like(p0)
+        step[model.index(name)] = scales[j] * h
+        up = _plain_outputs(model, p0 + step, duration)
+        down = _plain_outputs(model, p0 - step, duration)
+        for key in keys:
+            fd = (up[key] - down[key]) / (2 * h)
+            scale = np.abs(fd).max()
+            assert scale > 0, (name, key)
+            err = np.abs(fd - run.jacobians[key][..., j]) / scale
+            assert err.max() < 0.03, (name, key, err.max())
+            assert np.percentile(err, 99) < 0.015, (name, key, np.percentile(err, 99))
+
+
+@pytest.mark.parametrize("law", ["linear", "quadratic"])
+def test_isolator_sensitivities_match_finite_differences(paper, law):
+    problem = paper.replace(isolator={"damping_law": law})
+    _fd_check(problem, ("K", "C"), (1e6, 1e6), ("a_G", "delta", "platform_force"))
+
+
+def test_payout_sensitivities_match_finite_differences(paper):
+    o = paper.replace(
+        optimize={"kind": "payout_schedule", "heave_feedback": True, "landing_horizon": 25.0}, solver={"duration": 30.0}
+    )
+    space = design_space(o, "quadratic")
+    problem = prepare(o, space).replace(payout={"heave_feedback_gain": -0.2})
+    # three parameters at once: casadi issue 4383 gave wrong joint Jacobians from 3 up
+    names = ("payout_v1", "payout_v3", "payout_gain")
+    _fd_check(problem, names, (0.2, 0.2, 1.0), ("a_G", "delta", "release_velocity"))
+
+
+def test_peak_gradient_matches_resimulation(paper):
+    """d(sampled peak |a_G| from touchdown)/d(K, C): the optimiser's surrogate against re-simulations.
+
+    The surrogate is the largest |a_G| sample of the minimised window; its
+    derivative is compared with central differences of the same quantity from
+    plain IDAS re-simulations (no sensitivities). At the paper's design the
+    peak sits on the rope's slack corner (a kink of a_G(t)), where the sampled
+    peak's derivative differs from that of the refined peak (measured -0.73
+    against -0.026 m/s2 per unit K/K0): the README says so.
+    """
+    problem = paper.replace(optimize={"damping_laws": ("quadratic",)})
+    space = design_space(problem, "quadratic")
+    prepared = prepare(problem, space)
+    evaluator = LandingEvaluator(prepared, space, [0.0])
+    w = space.initial.copy()
+    evaluator.set_windows(w)
+    y, jac = evaluator.evaluate(w)
+    rows = evaluator.scenarios[0].rows
+    n = rows.objective.size
+    k = int(np.argmax(np.abs(y[:n])))
+    surrogate_grad = np.sign(y[k]) * jac[k] * 9.80665  # m/s2 per unit w
+    model = build_model(ModelStructure.from_problem(prepared))
+    p0 = model.parameter_vector(prepared)
+    h = 1e-3
+    for j, name in enumerate(space.names):
+        values = []
+        for sign in (1, -1):
+            p = p0.copy()
+            p[model.index(name)] *= 1 + sign * h
+            a = _plain_outputs(model, p, prepared.solver.duration)["a_G"].ravel()
+            values.append(np.max(np.abs(a[rows.objective])))
+        fd = (values[0] - values[1]) / (2 * h)
+        assert surrogate_grad[j] == pytest.approx(fd, rel=0.01, abs=1e-4), (space.labels[j], surrogate_grad[j], fd)
+
+
+@pytest.fixture(scope="module")
+def sizing_quadratic():
+    problem = load_problem(PROBLEMS / "size_isolator.toml", ['optimize.damping_laws=["quadratic"]'])
+    return problem, run_design_study(problem, hybrid=True)
+
+
+def test_sizing_beats_the_paper_design_and_holds_every_constraint(sizing_quadratic):
+    problem, study = sizing_quadratic
+    assert study.converged
+    assert study.constraints_ok and study.best.verification.hybrid_ok
+    data = study.to_json_dict()
+    assert data["objective_m_per_s2"] < 0.9 * data["baseline_objective_m_per_s2"]
+    for key in ("design", "metrics", "baseline_metrics", "constraints_ok", "solver"):
+        assert key in data
+    assert data["solver"]["smoothing_sequence"] == [4.0, 1.0]
+    assert data["design"]["damping_law"] == "quadratic"
+    # the optimiser's sampled objective and the verification agree (sampling, smoothing)
+    law = data["laws"][0]
+    assert law["optimiser_objective_m_per_s2"] == pytest.approx(law["objective_m_per_s2"], rel=0.03)
+    json.dumps(data)
+
+
+@pytest.mark.slow
+def test_sizing_optimum_no_worse_than_a_brute_force_grid(sizing_quadratic):
+    problem, study = sizing_quadratic
+    best = study.best.objective
+    K_opt = study.best.solve.space.values(study.best.solve.w)["K"]
+    feasible = []
+    for K in np.linspace(0.9 * K_opt, 2.0 * K_opt, 4):
+        for C in np.geomspace(5e5, 2e7, 6):
+            trial = problem.replace(isolator={"stiffness": K, "damping": C, "damping_law": "quadratic"})
+            result = simulate(tight(trial))
+            if all_ok(check_constraints(problem, result, SMOOTH_TOLERANCES)):
+                feasible.append(objective_value(problem, result))
+    assert feasible, "the grid should contain feasible designs"
+    assert best <= min(feasible) * 1.005, (best, min(feasible))
+
+
+def test_verification_flags_a_violated_stroke(paper):
+    soft = paper.replace(isolator={"stiffness": 1.5e6})  # 1.86 MN per isolator sinks 1.24 m: into the end stop
+    v = verify(soft, hybrid=False)
+    names = {c.name: c.ok for c in v.checks}
+    assert not names["stroke B"] and not v.ok
+
+
+def test_cli_reports_non_convergence_and_exits_nonzero(tmp_path):
+    out = tmp_path / "r.json"
+    code = main(
+        [
+            "optimize",
+            str(PROBLEMS / "size_isolator.toml"),
+            "--set",
+            'optimize.damping_laws=["quadratic"]',
+            "--set",
+            "optimize.max_iterations=1",
+            "--set",
+            "optimize.smoothing_factors=[1.0]",
+            "--no-hybrid",
+            "--json",
+            str(out),
+        ]
+    )
+    assert code == 3
+    data = json.loads(out.read_text())
+    assert data["converged"] is False
+    assert data["solver"]["status"] == "Maximum_Iterations_Exceeded"
+
+
+def test_bad_optimize_input_is_rejected_before_running(tmp_path, capsys):
+    code = main(
+        ["optimize", str(PROBLEMS / "size_isolator.toml"), "--set", "optimize.stiffness_min=1e9", "--no-hybrid"]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "optimize.stiffness_min" in err and "stiffness_max" in err
+    with pytest.raises(ProblemError, match="damping_laws"):
+        load_problem(PROBLEMS / "size_isolator.toml", ['optimize.damping_laws=["cubic"]'])
+
+
+def test_extends_cycle_and_missing_base(tmp_path):
+    a = tmp_path / "a.toml"
+    b = tmp_path / "b.toml"
+    a.write_text('extends = "b.toml"\n')
+    b.write_text('extends = "a.toml"\n')
+    with pytest.raises(ProblemError, match="cycle"):
+        load_problem(a)
+    c = tmp_path / "c.toml"
+    c.write_text('extends = "nowhere.toml"\n')
+    with pytest.raises(ProblemError, match="nowhere.toml"):
+        load_problem(c)
+
+
+def test_shipped_optimize_problems_load():
+    for name in ("size_isolator", "payout_schedule", "codesign", "robust_phase"):
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        for law in problem.optimize.damping_laws:
+            space = design_space(problem, law)
+            assert np.all(space.lower <= space.initial) and np.all(space.initial <= space.upper)
+    robust = load_problem(PROBLEMS / "robust_phase.toml")
+    assert robust.optimize.scenario_phases == 6 and robust.optimize.heave_feedback
