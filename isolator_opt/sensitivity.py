@@ -26,8 +26,12 @@ Nothing here prints or plots.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -82,6 +86,8 @@ class SensitivityRun:
     jacobians: dict[str, np.ndarray]
     steps: int
     wall_time_s: float
+    method: str = "augmented"
+    """which of :data:`SENSITIVITY_METHODS` succeeded"""
 
 
 @dataclass
@@ -183,6 +189,43 @@ def _system(structure: ModelStructure, directions: Directions, block_diagonal: b
     return _System(aug, initial, outputs, tuple(sizes))
 
 
+SENSITIVITY_METHODS = ("augmented", "augmented_block_diagonal", "casadi_forward")
+"""How the sensitivities are integrated, tried in this order (see :func:`simulate_sensitivities`)."""
+
+
+def _sensitivity_idas_options(reltol: float, abstol: float, max_num_steps: int, nw: int) -> dict[str, Any]:
+    opts = _idas_options(reltol, abstol, max_num_steps, False)
+    base = opts.pop("abstolv")
+    nx = len(base) - 2
+    # the sensitivity columns are kept out of IDAS's error test (as SUNDIALS's
+    # errconS = false): a very large absolute tolerance. Within the test, the
+    # contact force's sensitivity (~1e7 per unit w during a touchdown) made IDAS
+    # fail at h ~ 1e-16 on designs the plain simulation passes (measured: the
+    # linear law below C = 3e5 N s/m); out of it, the steps are the states' and
+    # the derivatives still match finite differences (tests/test_optimize.py)
+    opts["abstolv"] = base[:nx] + [SENSITIVITY_ABSTOL] * (nx * nw) + base[nx:] + [SENSITIVITY_ABSTOL] * (2 * nw)
+    return opts
+
+
+SENSITIVITY_ABSTOL = 1e3
+
+@contextlib.contextmanager
+def _stderr_silenced(active: bool) -> Iterator[None]:
+    """Send file descriptor 2 to /dev/null while ``active`` (SUNDIALS writes from C)."""
+    if not active:
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 @functools.lru_cache(maxsize=16)
 def _integrator(
     structure: ModelStructure,
@@ -195,14 +238,51 @@ def _integrator(
     block_diagonal: bool,
 ) -> BufferedFunction:
     grid = output_grid(duration, interval)
-    opts = _idas_options(reltol, abstol, max_num_steps, False)
-    nw = directions.size
-    base = opts.pop("abstolv")
-    nx = len(base) - 2
-    # each sensitivity column has the units of its state per unit of w (w is O(1)): same tolerances
-    opts["abstolv"] = base[:nx] * (1 + nw) + base[nx:] * (1 + nw)
+    opts = _sensitivity_idas_options(reltol, abstol, max_num_steps, directions.size)
     dae = _system(structure, directions, block_diagonal).dae
     return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
+
+
+@functools.lru_cache(maxsize=16)
+def _casadi_forward(
+    structure: ModelStructure,
+    directions: Directions,
+    duration: float,
+    interval: float,
+    reltol: float,
+    abstol: float,
+    max_num_steps: int,
+) -> ca.Function:
+    """``(x0, z0, S0, Sz0, p) -> (xf, zf, dxf/dw, dzf/dw)`` by casadi's own IDAS forward sensitivities.
+
+    The last resort (about 3-4x the cost of the augmented run): it passed every
+    design on which both augmented forms failed (measured on 10 touchdown
+    cases). Without per-state tolerances: casadi 3.8 applies ``abstolv`` to
+    the augmented system and fails at ``calc_ic``.
+    """
+    model = build_model(structure)
+    grid = output_grid(duration, interval)
+    opts = _idas_options(reltol, abstol, max_num_steps, False)
+    opts.pop("abstolv")
+    opts.update({"ad_weight": 0, "ad_weight_sp": 0})  # forward mode (adjoints fail on this DAE, CASADI-NOTES)
+    F = ca.integrator("landing_casadi_forward", "idas", model.dae, 0.0, grid[1:], opts)
+    nx, nz, nw = model.dae["x"].numel(), model.dae["z"].numel(), directions.size
+    n_p = model.dae["p"].numel()
+    E = np.zeros((n_p, nw))
+    for j, (name, scale) in enumerate(zip(directions.names, directions.scales, strict=True)):
+        E[model.index(name), j] = scale
+    x0, z0, p = ca.MX.sym("x0", nx), ca.MX.sym("z0", nz), ca.MX.sym("p", n_p)
+    S0, Sz0 = ca.MX.sym("S0", nx, nw), ca.MX.sym("Sz0", nz, nw)
+    w = ca.MX.sym("w", nw)
+    r = F(x0=x0 + S0 @ w, z0=z0 + Sz0 @ w, p=p + ca.DM(E) @ w)
+    xf, zf = ca.vec(r["xf"]), ca.vec(r["zf"])
+    jx, jz = ca.jacobian(xf, w), ca.jacobian(zf, w)
+    zero = ca.DM.zeros(nw)
+    return ca.Function(
+        "landing_casadi_forward",
+        [x0, z0, S0, Sz0, p],
+        [ca.substitute(e, w, zero) for e in (xf, zf, jx, jz)],
+    )
 
 
 @functools.lru_cache(maxsize=16)
@@ -235,7 +315,15 @@ def simulate_sensitivities(
     duration, interval : float
         Simulated time and output spacing, s.
     reltol, abstol : float
-        IDAS tolerances (the sensitivities are in the error test).
+        IDAS tolerances of the states (the sensitivities are kept out of the
+        error test, see :func:`_sensitivity_idas_options`).
+
+    Notes
+    -----
+    The methods of :data:`SENSITIVITY_METHODS` are tried in turn until one
+    passes: the augmented DAE with its exact Jacobian (fastest), the same with
+    a block-diagonal Jacobian, and casadi's own forward sensitivities. Each
+    fails at some touchdowns or rope-slack corners that the others pass.
 
     Returns
     -------
@@ -249,28 +337,60 @@ def simulate_sensitivities(
     system = _system(structure, directions)
     start = time.perf_counter()
     x0, z0 = (np.asarray(v).ravel() for v in system.initial(p))
-    failure = None
-    for block_diagonal in (False, True):
-        integrator = _integrator(
-            structure, directions, duration, interval, reltol, abstol, max_num_steps, block_diagonal
-        )
-        try:
-            xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
-            break
-        except RuntimeError as err:
-            failure = err
-    else:
-        raise SolverError(f"IDAS (with sensitivities) failed: {failure}", _idas_status(str(failure))) from failure
-    t = output_grid(duration, interval)
-    x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
-    z = np.hstack([z0[:, None], zf.reshape(-1, z0.size).T])
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
-        raise SolverError("IDAS (with sensitivities) returned non-finite states", "NAN_STATE")
-    steps = int(integrator.stats()["nsteps"])
-    out = _mapped_outputs(structure, directions, t.size)(t=t, x=x, z=z, p=p)
     nw = directions.size
+    nx, nz = x0.size // (1 + nw), z0.size // (1 + nw)
+    t = output_grid(duration, interval)
+    failures = []
+    x = z = None
+    steps = 0
+    method = ""
+    order = SENSITIVITY_METHODS  # fastest first: a failed attempt costs less than a slower method
+    for k, method in enumerate(order):
+        try:
+            if method == "casadi_forward":
+                fn = _casadi_forward(structure, directions, duration, interval, reltol, abstol, max_num_steps)
+                S0 = x0[nx:].reshape(nw, nx).T
+                Sz0 = z0[nz:].reshape(nw, nz).T
+                xf, zf, jx, jz = (np.array(v) for v in fn(x0[:nx], z0[:nz], S0, Sz0, p))
+                n = t.size - 1
+                # to the augmented layout: per point [x; vec(S)] with vec column-major (nx x nw)
+                Sx = np.array(jx).reshape(n, nx, nw)
+                Sz = np.array(jz).reshape(n, nz, nw)
+                xa = np.vstack([xf.reshape(n, nx).T, Sx.transpose(2, 1, 0).reshape(nw * nx, n)])
+                za = np.vstack([zf.reshape(n, nz).T, Sz.transpose(2, 1, 0).reshape(nw * nz, n)])
+                x = np.hstack([x0[:, None], xa])
+                z = np.hstack([z0[:, None], za])
+                steps = -1  # not reported by the Jacobian path
+            else:
+                integrator = _integrator(
+                    structure,
+                    directions,
+                    duration,
+                    interval,
+                    reltol,
+                    abstol,
+                    max_num_steps,
+                    method == "augmented_block_diagonal",
+                )
+                with _stderr_silenced(k < len(order) - 1):  # SUNDIALS prints a failure it then returns
+                    xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
+                x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
+                z = np.hstack([z0[:, None], zf.reshape(-1, z0.size).T])
+                steps = int(integrator.stats()["nsteps"])
+        except RuntimeError as err:
+            failures.append(err)
+            continue
+        if np.all(np.isfinite(x)) and np.all(np.isfinite(z)):
+            break
+        failures.append(RuntimeError("non-finite states"))
+    else:
+        last = failures[-1]
+        raise SolverError(
+            f"IDAS (with sensitivities) failed by every method {SENSITIVITY_METHODS}: {last}", _idas_status(str(last))
+        ) from last
+    out = _mapped_outputs(structure, directions, t.size)(t=t, x=x, z=z, p=p)
     values, jacobians = {}, {}
     for k, (name, r) in enumerate(zip(SENSITIVITY_OUTPUTS, system.output_sizes, strict=True)):
         values[name] = out[2 * k].reshape(t.size, r).T.copy()
         jacobians[name] = out[2 * k + 1].reshape(t.size, r, nw).transpose(1, 0, 2).copy()
-    return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start)
+    return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start, method)
