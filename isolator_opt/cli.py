@@ -177,6 +177,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_benchmark, format_sweep_benchmark, run_benchmark, run_sweep_benchmark
 
     problem = _load(args)
+    if args.optimize:
+        from .bench_optimize import format_optimize_benchmark, run_optimize_benchmark
+
+        opt_report = run_optimize_benchmark(problem)
+        print(format_optimize_benchmark(opt_report))
+        if args.json:
+            Path(args.json).write_text(json.dumps(opt_report, indent=2) + "\n")
+        return 0
     if args.sweep:
         sweep_report = run_sweep_benchmark(problem, grid=args.grid, workers=args.workers)
         print(format_sweep_benchmark(sweep_report))
@@ -514,6 +522,11 @@ def build_parser() -> argparse.ArgumentParser:
     p_bench.add_argument("--repeats", type=int, default=7)
     p_bench.add_argument("--no-jit", action="store_true", help="skip the JIT-compiled IDAS run")
     p_bench.add_argument("--sweep", action="store_true", help="time a Fig. 7 grid instead, and the parallel speed-up")
+    p_bench.add_argument(
+        "--optimize",
+        action="store_true",
+        help="time isolator sizing (IPOPT against scipy SLSQP) on the problem; use problems/size_isolator.toml",
+    )
     p_bench.add_argument("--grid", type=int, default=40, help="with --sweep: points per axis")
     p_bench.add_argument("--workers", type=int, default=None, help="with --sweep: processes (default: all cores)")
     p_bench.add_argument("--json", metavar="PATH")

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ProblemError
-from .parameters import Problem
+from .parameters import GRAVITY, Problem
 from .sensitivity import Directions
 
 
@@ -51,6 +51,8 @@ class DesignSpace:
     upper: np.ndarray
     initial: np.ndarray
     payout_times: tuple[float, ...]
+    fixed: tuple[tuple[str, float], ...] = ()
+    """model parameters the design sets but does not vary (the first payout node when starting from rest), SI"""
 
     @property
     def directions(self) -> Directions:
@@ -67,12 +69,23 @@ class DesignSpace:
         return name in self.names
 
     def values(self, w: np.ndarray) -> dict[str, float]:
-        """SI values of the variables, by model parameter name."""
-        return {n: float(v * s) for n, v, s in zip(self.names, w, self.scales, strict=True)}
+        """SI values of the variables and of the fixed entries, by model parameter name."""
+        out = dict(self.fixed)
+        out.update({n: float(v * s) for n, v, s in zip(self.names, w, self.scales, strict=True)})
+        return out
 
-    def payout_velocity_indices(self) -> list[int]:
-        """Positions of the payout node velocities in ``w`` (in node order)."""
-        return [self.names.index(f"payout_v{k}") for k in range(len(self.payout_times))]
+    def payout_velocity_terms(self, w: Any) -> list[Any]:
+        """The payout node velocities (m/s) in node order: fixed numbers or scaled entries of ``w``."""
+        fixed = dict(self.fixed)
+        out = []
+        for k in range(len(self.payout_times)):
+            name = f"payout_v{k}"
+            if name in fixed:
+                out.append(fixed[name])
+            else:
+                i = self.names.index(name)
+                out.append(w[i] * self.scales[i])
+        return out
 
     def problem(self, base: Problem, w: np.ndarray) -> Problem:
         """``base`` with this design in it (the model of ``prepare(base)``)."""
@@ -119,6 +132,8 @@ def _check_bounds(source: str, problem: Problem) -> None:
     for lo, hi in pairs:
         if getattr(o, lo) > getattr(o, hi):
             raise ProblemError(source, f"optimize.{lo}", f"is above optimize.{hi}", f"<= optimize.{hi}")
+    if problem.isolator.stroke <= o.stroke_margin:
+        raise ProblemError(source, "optimize.stroke_margin", "leaves no stroke to use", "< isolator.stroke")
     if o.smoothing_factors and o.smoothing_factors[-1] != 1.0:
         raise ProblemError(
             source, "optimize.smoothing_factors", "must end at 1 (the problem's own smoothing)", "e.g. [4.0, 1.0]"
@@ -136,8 +151,8 @@ def _check_bounds(source: str, problem: Problem) -> None:
         raise ProblemError(
             source, "optimize.scenario_phases", "a calm sea has no wave phase", "1 with sea.kind = 'calm'"
         )
-    if problem.solver.duration < 2.0:
-        raise ProblemError(source, "solver.duration", "too short to judge rest over the last second", ">= 2 s")
+    if o.rest_window >= problem.solver.duration:
+        raise ProblemError(source, "optimize.rest_window", "is not shorter than the run", "< solver.duration")
 
 
 def payout_node_times(problem: Problem) -> tuple[float, ...]:
@@ -170,6 +185,7 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
     upper: list[float] = []
     initial: list[float] = []
     times: tuple[float, ...] = ()
+    fixed: list[tuple[str, float]] = []
     if o.kind in ("size_isolator", "codesign"):
         c_lo, c_hi = (
             (o.damping_linear_min, o.damping_linear_max)
@@ -179,7 +195,14 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
                 o.damping_quadratic_max,
             )
         )
-        k0 = float(np.clip(problem.isolator.stiffness, o.stiffness_min, o.stiffness_max))
+        # start feasible on the stroke: at least 1.15x the stiffness at which the
+        # equipment's weight, shared by the two isolators, uses the allowed stroke
+        # statically (the dynamic overshoot of a landing adds a few per cent). From
+        # the paper's K 2e6 N/m (0.902 m used of 0.9 m allowed) IPOPT's restoration
+        # phase wandered to K 1.4e7 N/m in the co-design (measured)
+        allowed = problem.isolator.stroke - o.stroke_margin
+        k_static = problem.equipment.mass * GRAVITY / 2 / allowed if allowed > 0 else problem.isolator.stiffness
+        k0 = float(np.clip(max(problem.isolator.stiffness, 1.15 * k_static), o.stiffness_min, o.stiffness_max))
         c0 = float(np.clip(problem.isolator.damping, c_lo, c_hi))
         for name, label, unit, v0, lo, hi in (
             ("K", "stiffness", "N/m", k0, o.stiffness_min, o.stiffness_max),
@@ -199,8 +222,9 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
             v0 = float(np.clip(_payout_velocity_at(problem, t), o.winch_speed_min, o.winch_speed_max))
             lo, hi = o.winch_speed_min, o.winch_speed_max
             if k == 0 and o.payout_start_from_rest:
-                lo = hi = v0 = 0.0
-            elif k == 1 and o.payout_start_from_rest:
+                fixed.append(("payout_v0", 0.0))
+                continue
+            if k == 1 and o.payout_start_from_rest:
                 # reachable from rest within the acceleration limit
                 v0 = min(v0, o.winch_accel_max * o.payout_node_interval)
             names.append(f"payout_v{k}")
@@ -228,6 +252,7 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
         upper=np.array(upper),
         initial=np.array(initial),
         payout_times=times,
+        fixed=tuple(fixed),
     )
 
 

@@ -202,7 +202,8 @@ def _solver_dict(solve: SolveResult) -> dict[str, Any]:
         "converged": solve.converged,
         "iterations": solve.iterations,
         "wall_time_s": solve.wall_time_s,
-        "smoothing_sequence": [h.smoothing_factor for h in solve.history],
+        "smoothing_sequence": list(dict.fromkeys(h.smoothing_factor for h in solve.history)),
+        "ipopt_solves": len(solve.history),
         "history": [h.to_dict() for h in solve.history],
         "design_variables": list(solve.space.labels),
     }

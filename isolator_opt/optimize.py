@@ -8,7 +8,7 @@ Formulation (one damping law; scenarios ``s`` = wave phases sharing the design):
           |a_G(t_i)| <= accel_limit              every other sample (the whole run)
           sigma <= accel_limit / g
           delta_B, delta_C (t_j) <= S - margin   (no end-stop impact)
-          corner speeds <= rest_speed over the last second, rope tension <= 1 % of
+          corner speeds <= rest_speed over the last rest_window, rope tension <= 1 % of
           the weight at the end                  (at rest on the isolators)
           platform force >= half the plunger's weight from the landing horizon on
           winch speed and acceleration limits    (payout designs)
@@ -30,9 +30,18 @@ sensitivity run costs about 4.5 simulations (measured). The Jacobian comes
 from our sensitivity DAE through a ``casadi.Callback``, not from casadi's
 integrator derivatives (see :mod:`isolator_opt.sensitivity` for why).
 
+Only the samples near their limits enter the NLP (an exchange method for
+this semi-infinite program, :func:`select_rows`): every local maximum of
+|a_G| above half the peak with its neighbours, and the samples of the other
+limits close to their bounds; at each solution every sample is checked
+(:func:`violated_rows`) and any that broke its limit is added before IPOPT
+solves again. With all ~20,000 samples as rows IPOPT's barrier outweighed
+the objective and pushed sigma to its bound (measured on the linear law and
+on a payout schedule); with a few hundred it converges.
+
 The contact smoothing is continued: the NLP is solved with the smoothing
 scaled by each of ``optimize.smoothing_factors`` in turn (ending at 1, the
-problem's own), each solve warm-started from the last, and every solve is
+problem's own), each solve started from the last design, and every solve is
 kept in the history. Nothing here prints or plots.
 """
 
@@ -51,7 +60,6 @@ from .model import ModelStructure, build_model
 from .parameters import GRAVITY, Problem
 from .results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
 from .sensitivity import SensitivityRun, simulate_sensitivities
-from .verification import REST_WINDOW
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as converged."""
@@ -153,7 +161,7 @@ class LandingEvaluator:
                 limit=np.arange(0, start),
                 stroke=coarse,
                 landed=coarse[t[coarse] >= o.landing_horizon] if minimise_from_start else np.array([], dtype=int),
-                rest=coarse[t[coarse] >= t[-1] - REST_WINDOW],
+                rest=coarse[t[coarse] >= t[-1] - o.rest_window],
             )
         self._cache = None
 
@@ -246,11 +254,12 @@ class LandingEvaluator:
 class _Constraints(ca.Callback):
     """``y(w)`` of a :class:`LandingEvaluator` as a CasADi Function with an exact (sensitivity) Jacobian."""
 
-    def __init__(self, evaluator: LandingEvaluator, n_y: int) -> None:
+    def __init__(self, evaluator: LandingEvaluator, rows: np.ndarray) -> None:
         ca.Callback.__init__(self)
         self.evaluator = evaluator
+        self.rows = rows
         self.n_w = evaluator.space.size
-        self.n_y = n_y
+        self.n_y = rows.size
         self._jac: _ConstraintJacobian | None = None
         self.construct("landing_constraints", {"enable_fd": False})
 
@@ -268,22 +277,25 @@ class _Constraints(ca.Callback):
 
     def eval(self, arg: list[Any]) -> list[Any]:
         y, _ = self.evaluator.evaluate(np.array(arg[0]).ravel())
-        return [ca.DM(y)]
+        return [ca.DM(y[self.rows])]
 
     def has_jacobian(self) -> bool:
         return True
 
     def get_jacobian(self, name: str, inames: list[str], onames: list[str], opts: dict[str, Any]) -> ca.Function:
-        self._jac = _ConstraintJacobian(name, self.evaluator, self.n_w, self.n_y, opts)
+        self._jac = _ConstraintJacobian(name, self.evaluator, self.rows, self.n_w, opts)
         return self._jac
 
 
 class _ConstraintJacobian(ca.Callback):
-    def __init__(self, name: str, evaluator: LandingEvaluator, n_w: int, n_y: int, opts: dict[str, Any]) -> None:
+    def __init__(
+        self, name: str, evaluator: LandingEvaluator, rows: np.ndarray, n_w: int, opts: dict[str, Any]
+    ) -> None:
         ca.Callback.__init__(self)
         self.evaluator = evaluator
+        self.rows = rows
         self.n_w = n_w
-        self.n_y = n_y
+        self.n_y = rows.size
         self.construct(name, opts)
 
     def get_n_in(self) -> int:
@@ -300,7 +312,7 @@ class _ConstraintJacobian(ca.Callback):
 
     def eval(self, arg: list[Any]) -> list[Any]:
         _, jac = self.evaluator.evaluate(np.array(arg[0]).ravel())
-        return [ca.DM(jac)]
+        return [ca.DM(jac[self.rows])]
 
 
 @dataclass
@@ -316,6 +328,10 @@ class StageRecord:
     wall_time_s: float
     simulations: int
     failed_simulations: int
+    exchange_round: int
+    """1 for the first solve of a stage; each later one adds the samples the last solution broke"""
+    rows: int
+    """samples (of all scenarios) the NLP constrained in this solve"""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data."""
@@ -346,9 +362,9 @@ def _linear_payout_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[l
     hi: list[float] = []
     if not space.payout_times:
         return rows, lo, hi
-    idx = space.payout_velocity_indices()
+    v = space.payout_velocity_terms(w)
     h = o.payout_node_interval
-    rate: list[Any] = [(w[idx[k + 1]] - w[idx[k]]) * space.scales[idx[k]] / h for k in range(len(idx) - 1)]
+    rate: list[Any] = [(v[k + 1] - v[k]) / h for k in range(len(v) - 1)]
     if space.has("payout_gain"):
         # |dv/dt| <= |v_sched'| + |k| max|d2z_f/dt2| <= a_max: both signs of both terms
         amax_heave = sum(a * (2 * np.pi * f) ** 2 for a, f, _ in problem.sea.components())
@@ -369,7 +385,7 @@ def _linear_payout_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[l
     return rows, lo, hi
 
 
-def _ipopt_options(problem: Problem, warm: bool) -> dict[str, Any]:
+def _ipopt_options(problem: Problem) -> dict[str, Any]:
     o = problem.optimize
     ipopt: dict[str, Any] = {
         "tol": o.tol,
@@ -386,20 +402,12 @@ def _ipopt_options(problem: Problem, warm: bool) -> dict[str, Any]:
         "hessian_approximation": "limited-memory",
         "print_level": 0,
         "sb": "yes",
-        # the start is feasible and the epigraph has one row per sample (thousands):
-        # with IPOPT's default mu (0.1) their barrier outweighs the objective and
-        # pushed sigma up to its bound (measured, linear law); a small fixed mu does not
+        # the start is feasible and the epigraph has hundreds of rows: with IPOPT's
+        # default mu (0.1) their barrier outweighed the objective and pushed sigma up
+        # to its bound (measured, linear law); a small fixed mu does not
         "mu_strategy": "monotone",
         "mu_init": 1e-6,
     }
-    if warm:
-        ipopt.update(
-            {
-                "warm_start_init_point": "yes",
-                "warm_start_bound_push": 1e-6,
-                "warm_start_mult_bound_push": 1e-6,
-            }
-        )
     return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
 
 
@@ -431,10 +439,8 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         shifts = scenario_shifts(o.scenario_phases)
     w = space.initial.copy()
     history: list[StageRecord] = []
-    lam_x = lam_g = None
-    sigma = None
+    sigma: float | None = None
     start_all = time.perf_counter()
-    n_rows_prev = None
     for factor in o.smoothing_factors:
         stage_problem = with_smoothing(problem, factor)
         evaluator = LandingEvaluator(stage_problem, space, shifts)
@@ -442,8 +448,8 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         try:
             evaluator.set_windows(w)
         except SolverError as err:
-            # the last stage's design cannot be integrated with sensitivities at this
-            # smoothing: the continuation stops here, and the result is not converged
+            # the last stage's design cannot be integrated at this smoothing: the
+            # continuation stops here, and the result is not converged
             history.append(
                 StageRecord(
                     factor,
@@ -455,83 +461,299 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
                     time.perf_counter() - t0,
                     evaluator.runs,
                     1,
+                    0,
+                    0,
                 )
             )
             break
         blocks = evaluator.blocks()
-        n_y = sum(b[2] for b in blocks)
-        cb = _Constraints(evaluator, n_y)
-        wv = ca.MX.sym("w", space.size)
-        sv = ca.MX.sym("sigma")
-        y = cb(wv)
-        g_parts, lbg, ubg = [], [], []
-        offset = 0
-        for name, _, n, lo, hi in blocks:
-            if n == 0:
-                continue
-            part = y[offset : offset + n]
-            if name == "objective":
-                g_parts += [part - sv, part + sv]
-                lbg += [-np.inf] * n + [0.0] * n
-                ubg += [0.0] * n + [np.inf] * n
-            else:
-                g_parts.append(part)
-                lbg += [lo] * n
-                ubg += [hi] * n
-            offset += n
-        rows, lo_rows, hi_rows = _linear_payout_rows(stage_problem, space, wv)
-        g_parts += rows
-        lbg += lo_rows
-        ubg += hi_rows
-        nlp = {"x": ca.vertcat(wv, sv), "f": sv, "g": ca.vertcat(*g_parts)}
-        warm = lam_x is not None and n_rows_prev == len(lbg)
-        solver = ca.nlpsol("design", "ipopt", nlp, _ipopt_options(stage_problem, warm))
-        peak0 = evaluator.peak(w)
-        s0 = min(peak0, o.accel_limit / GRAVITY * (1 - 1e-3)) if sigma is None else max(sigma, peak0)
-        args: dict[str, Any] = {
-            "x0": np.append(w, s0),
-            "lbx": np.append(space.lower, 0.0),
-            "ubx": np.append(space.upper, o.accel_limit / GRAVITY),
-            "lbg": np.array(lbg),
-            "ubg": np.array(ubg),
-        }
-        if warm:
-            args["lam_x0"] = lam_x
-            args["lam_g0"] = lam_g
-        runs0 = evaluator.runs
-        try:
-            sol = solver(**args)
-        except RuntimeError as err:  # a Callback's SolverError surfaces through casadi as RuntimeError
-            raise SolverError(f"the optimisation's simulation failed: {err}", "IDAS_FAILED") from err
-        stats = solver.stats()
-        x = np.array(sol["x"]).ravel()
-        w, sigma = x[:-1], float(x[-1])
-        lam_x, lam_g = np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel()
-        n_rows_prev = len(lbg)
-        status = str(stats["return_status"])
-        history.append(
-            StageRecord(
-                smoothing_factor=factor,
-                status=status,
-                success=status in IPOPT_SUCCESS,
-                iterations=int(stats["iter_count"]),
-                objective_g=sigma,
-                design=list(map(float, w * space.scales)),
-                wall_time_s=time.perf_counter() - t0,
-                simulations=evaluator.runs - runs0,
-                failed_simulations=evaluator.failures,
+        y_full, _ = evaluator.evaluate(w)
+        active = select_rows(blocks, y_full, np.zeros(y_full.size, dtype=bool), sigma)
+        for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
+            t_round = time.perf_counter()
+            runs0 = evaluator.runs
+            w_start = w
+            w_hard, sigma_new, stats, slack_left = _solve_rows(
+                stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=False
             )
-        )
+            w = w_hard
+            if str(stats["return_status"]) not in IPOPT_SUCCESS:
+                # hard limits failed (typically a start that breaks a newly seen limit,
+                # and a restoration phase that drifts): the same solve with elastic limits
+                w_el, sigma_el, stats_el, slack_el = _solve_rows(
+                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=True
+                )
+                if str(stats_el["return_status"]) in IPOPT_SUCCESS:
+                    w, sigma_new, slack_left = w_el, sigma_el, slack_el
+                    stats = {**stats_el, "iter_count": stats["iter_count"] + stats_el["iter_count"]}
+            status = str(stats["return_status"])
+            ipopt_ok = status in IPOPT_SUCCESS
+            limits_met = slack_left <= ELASTIC_TOLERANCE
+            if ipopt_ok and not limits_met:
+                status = "Limits_Not_Met"  # IPOPT converged, but only by breaking a limit
+            y_full, _ = evaluator.evaluate(w)
+            missed = violated_rows(blocks, y_full, sigma_new, o.tol)
+            # a solve that ended on its trust box but no longer lowers the peak has only
+            # moved along a flat direction: it does not need another round
+            sigma_start = evaluator.peak(w_start) if sigma is None else sigma
+            boxed = _on_trust_box(space, w_start, w) and (sigma_start - sigma_new) > 1e-4 * sigma_new
+            history.append(
+                StageRecord(
+                    smoothing_factor=factor,
+                    status=status,
+                    success=ipopt_ok and limits_met and not missed.any() and not boxed,
+                    iterations=int(stats["iter_count"]),
+                    objective_g=sigma_new,
+                    design=list(map(float, w * space.scales)),
+                    wall_time_s=time.perf_counter() - t_round,
+                    simulations=evaluator.runs - runs0,
+                    failed_simulations=evaluator.failures,
+                    exchange_round=round_,
+                    rows=int(active.sum()),
+                )
+            )
+            sigma = sigma_new
+            if history[-1].success or not ipopt_ok:
+                break
+            if not limits_met and not boxed and not missed.any():
+                break  # a limit broken at a point IPOPT could not leave: the limits cannot be met here
+            # a sample outside the active rows broke its limit at the solution, or the
+            # solve ended on its trust box: add the broken samples (and the rows the
+            # rules now pick) and solve again from here
+            active = select_rows(blocks, y_full, active | _widen(missed, blocks), sigma)
+        else:
+            if not history[-1].success:
+                history[-1].status = f"Exchange_Rounds_Exhausted ({history[-1].status})"
+        if not history[-1].success:
+            break
     if sigma is None:
         raise SolverError(f"IDAS failed at the starting design: {history[0].status}", "START_POINT_FAILED")
     return SolveResult(
         space=space,
         w=w,
         objective_g=sigma,
-        converged=all(h.success for h in history),
+        # a failed solve ends the continuation, so it is the last record
+        converged=history[-1].success and history[-1].smoothing_factor == o.smoothing_factors[-1],
         status=history[-1].status,
         iterations=sum(h.iterations for h in history),
         wall_time_s=time.perf_counter() - start_all,
         history=history,
         problem=space.problem(problem, w),
     )
+
+
+HARD_SOLVE_ITERATIONS = 60
+"""IPOPT iterations allowed to a solve with hard limits before it is repeated with elastic ones."""
+
+ELASTIC_TOLERANCE = 1e-5
+"""Largest elastic slack (scaled units) that still counts as meeting a limit."""
+
+MAX_EXCHANGE_ROUNDS = 12
+"""IPOPT solves per continuation stage, each adding the samples the last one broke."""
+
+TRUST_RADIUS = 0.1
+"""Largest move of each scaled design variable in one IPOPT solve (a trust region).
+
+The rows outside the active set are only checked at the solution; a long
+move made new rows break their limits, and IPOPT, started infeasible in the
+next solve, drifted in restoration to sigma's bound (measured on a payout
+schedule). A solve that ends on this box is followed by another from there.
+"""
+
+
+def _trust_box(space: DesignSpace, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.maximum(space.lower, w - TRUST_RADIUS), np.minimum(space.upper, w + TRUST_RADIUS)
+
+
+def _on_trust_box(space: DesignSpace, w_start: np.ndarray, w: np.ndarray) -> bool:
+    """Whether ``w`` ended on the trust box around ``w_start`` where the box is inside the bounds."""
+    lo, hi = _trust_box(space, w_start)
+    tight_lo = (lo > space.lower) & (w <= lo + 1e-3 * TRUST_RADIUS)
+    tight_hi = (hi < space.upper) & (w >= hi - 1e-3 * TRUST_RADIUS)
+    return bool(np.any(tight_lo | tight_hi))
+
+
+NEIGHBOURS = 3
+"""Samples either side of a selected one that are selected with it (a spike moves with the design)."""
+
+
+def _blocks_slices(blocks: list[tuple[str, int, int, float, float]]) -> list[tuple[str, slice, float, float]]:
+    out, offset = [], 0
+    for name, _, n, lo, hi in blocks:
+        out.append((name, slice(offset, offset + n), lo, hi))
+        offset += n
+    return out
+
+
+def _widen(mask: np.ndarray, blocks: list[tuple[str, int, int, float, float]]) -> np.ndarray:
+    """``mask`` with ``NEIGHBOURS`` samples either side of each selected one, within each block."""
+    out = mask.copy()
+    for _, sl, _, _ in _blocks_slices(blocks):
+        seg = mask[sl]
+        grown = seg.copy()
+        for k in range(1, NEIGHBOURS + 1):
+            grown[k:] |= seg[:-k]
+            grown[:-k] |= seg[k:]
+        out[sl] = grown
+    return out
+
+
+def select_rows(
+    blocks: list[tuple[str, int, int, float, float]], y: np.ndarray, keep: np.ndarray, sigma: float | None
+) -> np.ndarray:
+    """The samples the NLP constrains: those near their limits at ``y``, their neighbours, and ``keep``.
+
+    The minimised window keeps every local maximum of |a_G| above half the
+    current peak (or ``sigma``); each other limit keeps the samples within 20 %
+    of its range of the bound (accel 80 % of the limit, stroke within 0.2 S,
+    rest speeds above half the limit, contact forces below 4x the landed
+    threshold, winch speeds within 10 % of a limit). Far samples are left out,
+    so that IPOPT sees hundreds of rows, not tens of thousands (with all of
+    them its barrier outweighed the objective, measured), and every sample is
+    checked again at the solution (:func:`violated_rows`).
+    """
+    chosen = np.zeros(y.size, dtype=bool)
+    for name, sl, lo, hi in _blocks_slices(blocks):
+        seg = y[sl]
+        if seg.size == 0:
+            continue
+        if name == "objective":
+            mag = np.abs(seg)
+            ref = max(float(mag.max()), sigma or 0.0)
+            peaks = np.zeros(seg.size, dtype=bool)
+            peaks[1:-1] = (mag[1:-1] >= mag[:-2]) & (mag[1:-1] >= mag[2:])
+            peaks[[0, -1]] = True
+            pick = peaks & (mag >= 0.5 * ref)
+        elif name == "accel_limit":
+            pick = np.abs(seg) >= 0.8 * hi
+        elif name.startswith("stroke"):
+            pick = seg >= hi - 0.2
+        elif name.startswith("rest_speed"):
+            pick = np.abs(seg) >= 0.5
+        elif name.startswith("landed"):
+            pick = seg <= 4.0 * lo
+        elif name == "winch_speed":
+            pick = (seg >= hi - 0.1) | (seg <= lo + 0.1)
+        else:
+            pick = np.ones(seg.size, dtype=bool)
+        chosen[sl] = pick
+    return _widen(chosen, blocks) | keep
+
+
+def violated_rows(
+    blocks: list[tuple[str, int, int, float, float]], y: np.ndarray, sigma: float, tol: float
+) -> np.ndarray:
+    """Samples (of all, not only the active ones) that break their limit at the solution by more than ``tol``."""
+    bad = np.zeros(y.size, dtype=bool)
+    for name, sl, lo, hi in _blocks_slices(blocks):
+        seg = y[sl]
+        if name == "objective":
+            bad[sl] = np.abs(seg) > sigma * (1 + 1e-3) + tol
+        else:
+            bad[sl] = (seg < lo - max(tol, 1e-6)) | (seg > hi + max(tol, 1e-6))
+    return bad
+
+
+ELASTIC_WEIGHT = 10.0
+"""Penalty on a block's largest violation (in its scaled units) against sigma (in g).
+
+When a solve with hard limits fails, it is repeated with every limit other
+than the minimised peak elastic: a block's rows may exceed their bound by a
+slack ``s_b >= 0`` that costs ``ELASTIC_WEIGHT * s_b`` in the objective (an
+exact penalty: 10 is far above the limits' multipliers, so a solution with
+``s_b > 0`` means the limit cannot be met there). A solve that starts with a
+broken limit (a sample the last solve did not see) is then feasible from its
+start: with hard limits IPOPT sometimes drifted in restoration to sigma's
+bound (measured, co-design), while elastic limits alone stalled on a
+payout schedule's rest limit that the hard solve met (measured). A solution
+with any slack left is reported as not converged.
+"""
+
+
+def _solve_rows(
+    problem: Problem,
+    space: DesignSpace,
+    evaluator: LandingEvaluator,
+    blocks: list[tuple[str, int, int, float, float]],
+    active: np.ndarray,
+    w: np.ndarray,
+    sigma: float | None,
+    *,
+    elastic: bool,
+) -> tuple[np.ndarray, float, dict[str, Any], float]:
+    """One IPOPT solve on the ``active`` samples, with hard or elastic limits (:data:`ELASTIC_WEIGHT`).
+
+    Returns the design, sigma, IPOPT's stats and the largest elastic slack left (0 with hard limits).
+    """
+    o = problem.optimize
+    idx = np.flatnonzero(active)
+    cb = _Constraints(evaluator, idx)
+    y0_full, _ = evaluator.evaluate(w)
+    wv = ca.MX.sym("w", space.size)
+    sv = ca.MX.sym("sigma")
+    y = cb(wv)
+    g_parts, lbg, ubg = [], [], []
+    slacks, slack0 = [], []
+    offset = 0
+    for name, sl, lo, hi in _blocks_slices(blocks):
+        sel = active[sl]
+        n = int(sel.sum())
+        if n == 0:
+            continue
+        part = y[offset : offset + n]
+        if name == "objective":
+            g_parts += [part - sv, part + sv]
+            lbg += [-np.inf] * n + [0.0] * n
+            ubg += [0.0] * n + [np.inf] * n
+        elif not elastic:
+            g_parts.append(part)
+            lbg += [lo] * n
+            ubg += [hi] * n
+        else:
+            slack = ca.MX.sym(f"slack_{name}")
+            slacks.append(slack)
+            start = y0_full[sl][sel]
+            slack0.append(max(0.0, float(np.max(start - hi)), float(np.max(lo - start))) + 1e-6)
+            if np.isfinite(hi):
+                g_parts.append(part - slack)
+                lbg += [-np.inf] * n
+                ubg += [hi] * n
+            if np.isfinite(lo):
+                g_parts.append(part + slack)
+                lbg += [lo] * n
+                ubg += [np.inf] * n
+        offset += n
+    rows, lo_rows, hi_rows = _linear_payout_rows(problem, space, wv)
+    g_parts += rows
+    lbg += lo_rows
+    ubg += hi_rows
+    s_all = ca.vertcat(*slacks) if slacks else ca.MX(0, 1)
+    nlp = {
+        "x": ca.vertcat(wv, sv, s_all),
+        "f": sv + ELASTIC_WEIGHT * ca.sum1(s_all),
+        "g": ca.vertcat(*g_parts),
+    }
+    opts = _ipopt_options(problem)
+    if not elastic:
+        # a hard solve that has not converged by then has drifted (measured: the
+        # converging ones took 12-30 iterations); the elastic repeat takes over
+        opts["ipopt"]["max_iter"] = min(HARD_SOLVE_ITERATIONS, o.max_iterations)
+    solver = ca.nlpsol("design", "ipopt", nlp, opts)
+    peak0 = evaluator.peak(w)
+    s0 = min(max(peak0, sigma or 0.0), o.accel_limit / GRAVITY * (1 - 1e-3))
+    lo, hi = _trust_box(space, w)
+    n_s = len(slacks)
+    try:
+        sol = solver(
+            x0=np.concatenate([w, [s0], slack0]),
+            lbx=np.concatenate([lo, [0.0], np.zeros(n_s)]),
+            ubx=np.concatenate([hi, [o.accel_limit / GRAVITY], np.full(n_s, np.inf)]),
+            lbg=np.array(lbg),
+            ubg=np.array(ubg),
+        )
+    except RuntimeError as err:  # a Callback's SolverError surfaces through casadi as RuntimeError
+        raise SolverError(f"the optimisation's simulation failed: {err}", "IDAS_FAILED") from err
+    x = np.array(sol["x"]).ravel()
+    n_w = space.size
+    left = float(np.max(x[n_w + 1 :])) if n_s else 0.0
+    return x[:n_w], float(x[n_w]), solver.stats(), left

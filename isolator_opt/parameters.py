@@ -240,7 +240,7 @@ class Optimize:
     over the whole run, the stroke within ``stroke - stroke_margin``, both
     plungers on the platform from ``landing_horizon`` on, and the equipment
     at rest (corner speeds <= ``rest_speed``, rope slack) over the last
-    second of the run.
+    ``rest_window`` of the run.
     """
 
     kind: str = spec("-", "what to design", OPTIMIZE_KINDS, "size_isolator")
@@ -256,7 +256,13 @@ class Optimize:
     stroke_margin: float = spec("m", "stroke to keep unused: compression <= stroke - margin", "nonnegative", 0.1)
     accel_limit: float = spec("m/s2", "limit on |a_G| over the whole run (0.5 g)", "positive", 0.5 * GRAVITY)
     rest_speed: float = spec(
-        "m/s", "largest corner speed over the last second that counts as at rest", "positive", 0.01
+        "m/s", "largest corner speed over the last rest_window of the run that counts as at rest", "positive", 0.01
+    )
+    rest_window: float = spec(
+        "s",
+        "the end of the run over which the equipment must be at rest (longer than its slowest rocking period)",
+        "positive",
+        10.0,
     )
     landing_horizon: float = spec(
         "s", "both plungers on the platform from this time to the end of the run", "positive", 40.0

@@ -1,4 +1,4 @@
-"""Forward parametric sensitivities of the landing DAE, integrated by IDAS as one augmented DAE.
+"""Forward parametric sensitivities of the landing DAE, integrated by IDAS.
 
 For design parameters ``w`` (a few entries of the model's parameter vector,
 each divided by a scale so that ``w`` is O(1)), the sensitivities
@@ -8,19 +8,25 @@ semi-explicit DAE ``x' = f(t, x, z, p)``, ``0 = g(t, x, z, p)``::
     S'  = f_x S + f_z S_z + f_p E
     0   = g_x S + g_z S_z + g_p E,       S(0) = dx0/dw,  S_z(0) = dz0/dw
 
-with ``E = dp/dw``. They are appended to the DAE and integrated in one plain
-IDAS run, with the sensitivities inside IDAS's error test; any output
-``y(t, x, z, p)`` then has ``dy/dw = y_x S + y_z S_z + y_p E`` on the grid.
+with ``E = dp/dw``. The default method (``reduced``) eliminates ``S_z`` in
+closed form, ``S_z = -g_z^-1 (g_x S + g_p E)`` (``g_z`` is diagonal, one
+contact per plunger), appends ``S`` to the states and integrates in one
+plain IDAS run with ``S`` in the error test; any output ``y(t, x, z, p)``
+then has ``dy/dw = y_x S + y_z S_z + y_p E`` on the grid.
 
-Why not casadi's own integrator sensitivities: measured here on the paper
-case (30 s, 6000 outputs, two parameters), the Jacobian through
-``casadi.integrator`` took 1.0 s, against 0.15 s for this augmented run and
-0.033 s for the plain simulation, and it fails at ``calc_ic`` when the
-per-state absolute tolerances (``abstolv``, which the contact gaps need) are
-set; CASADI-NOTES records wrong joint Jacobians (casadi issue 4383) and
-failing adjoints on this kind of DAE. The augmented system is plain IDAS,
-with nothing of casadi's sensitivity machinery in the path, and every
-derivative is still compared with finite differences in the tests.
+Why this form, measured on the paper case and on 10 touchdown designs
+(tests/test_optimize.py checks every derivative against finite differences):
+
+- casadi's own integrator sensitivities: 1.0 s for two parameters over 30 s
+  against 0.15 s, and ``calc_ic`` fails when the per-state tolerances that the
+  contact gaps need are set; CASADI-NOTES records wrong joint Jacobians
+  (casadi issue 4383) and failing adjoints on this kind of DAE;
+- keeping ``S_z`` as algebraic unknowns (``augmented``): the contact force's
+  sensitivity reaches ~1e7 per unit w during a touchdown and IDAS's corrector
+  failed (IDA_CONV_FAIL at h ~ 1e-16) on 6 of the 10 designs; the reduced
+  form passed all 10, at about 1.5-2x a plain simulation.
+
+The other forms stay as fallbacks, tried in turn (:data:`SENSITIVITY_METHODS`).
 Nothing here prints or plots.
 """
 
@@ -93,6 +99,10 @@ class SensitivityRun:
 @dataclass
 class _System:
     dae: dict[str, Any]
+    reduced_dae: dict[str, Any]
+    """the algebraic sensitivities eliminated: x = [x; vec(S)], z = z"""
+    algebraic_sensitivity: ca.Function
+    """(t, [x; vec(S)], z, p) -> vec(S_z)"""
     initial: ca.Function
     outputs: ca.Function
     output_sizes: tuple[int, ...]
@@ -159,6 +169,16 @@ def _system(structure: ModelStructure, directions: Directions, block_diagonal: b
             "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
             "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
         }
+    # reduced: S_z = -g_z^-1 (g_x S + g_p E) in closed form (g_z is diagonal: one
+    # contact per plunger), so IDAS iterates only on the states' sensitivities
+    g = dae["alg"]
+    Sz_expr = -ca.solve(ca.jacobian(g, z), ca.jacobian(g, x) @ S + ca.jacobian(g, p) @ E)
+    f = dae["ode"]
+    dS = ca.jacobian(f, x) @ S + ca.jacobian(f, z) @ Sz_expr + ca.jacobian(f, p) @ E
+    reduced = {"t": t, "x": ca.vertcat(x, ca.vec(S)), "z": z, "p": p, "ode": ca.vertcat(f, ca.vec(dS)), "alg": g}
+    algebraic_sensitivity = ca.Function(
+        "algebraic_sensitivity", [t, ca.vertcat(x, ca.vec(S)), z, p], [ca.vec(Sz_expr)], ["t", "x", "z", "p"], ["sz"]
+    )
     ps = ca.SX.sym("p", p.numel())
     x0, z0 = model.initial_state(ps)
     initial = ca.Function(
@@ -186,10 +206,10 @@ def _system(structure: ModelStructure, directions: Directions, block_diagonal: b
         ["t", "x", "z", "p"],
         [f"{kind}{name}" for name in SENSITIVITY_OUTPUTS for kind in ("", "d_")],
     )
-    return _System(aug, initial, outputs, tuple(sizes))
+    return _System(aug, reduced, algebraic_sensitivity, initial, outputs, tuple(sizes))
 
 
-SENSITIVITY_METHODS = ("augmented", "augmented_block_diagonal", "casadi_forward")
+SENSITIVITY_METHODS = ("reduced", "augmented", "augmented_block_diagonal", "casadi_forward")
 """How the sensitivities are integrated, tried in this order (see :func:`simulate_sensitivities`)."""
 
 
@@ -197,17 +217,16 @@ def _sensitivity_idas_options(reltol: float, abstol: float, max_num_steps: int, 
     opts = _idas_options(reltol, abstol, max_num_steps, False)
     base = opts.pop("abstolv")
     nx = len(base) - 2
-    # the sensitivity columns are kept out of IDAS's error test (as SUNDIALS's
-    # errconS = false): a very large absolute tolerance. Within the test, the
-    # contact force's sensitivity (~1e7 per unit w during a touchdown) made IDAS
-    # fail at h ~ 1e-16 on designs the plain simulation passes (measured: the
-    # linear law below C = 3e5 N s/m); out of it, the steps are the states' and
-    # the derivatives still match finite differences (tests/test_optimize.py)
+    # augmented fallbacks: the sensitivity columns are kept out of IDAS's error
+    # test (as SUNDIALS's errconS = false), a very large absolute tolerance.
+    # Within it, the algebraic sensitivities (~1e7 during a touchdown) made IDAS
+    # fail more often (measured: the linear law below C = 3e5 N s/m)
     opts["abstolv"] = base[:nx] + [SENSITIVITY_ABSTOL] * (nx * nw) + base[nx:] + [SENSITIVITY_ABSTOL] * (2 * nw)
     return opts
 
 
 SENSITIVITY_ABSTOL = 1e3
+
 
 @contextlib.contextmanager
 def _stderr_silenced(active: bool) -> Iterator[None]:
@@ -235,11 +254,20 @@ def _integrator(
     reltol: float,
     abstol: float,
     max_num_steps: int,
-    block_diagonal: bool,
+    method: str,
 ) -> BufferedFunction:
     grid = output_grid(duration, interval)
-    opts = _sensitivity_idas_options(reltol, abstol, max_num_steps, directions.size)
-    dae = _system(structure, directions, block_diagonal).dae
+    nw = directions.size
+    opts = _sensitivity_idas_options(reltol, abstol, max_num_steps, nw)
+    if method == "reduced":
+        dae = _system(structure, directions).reduced_dae
+        base = _idas_options(reltol, abstol, max_num_steps, False)["abstolv"]
+        nx = len(base) - 2
+        # here the sensitivities stay in the error test: out of it, the reduced form's
+        # sensitivities drifted after the first touchdown (measured: 1e4 off by 19 s)
+        opts["abstolv"] = base[:nx] * (1 + nw) + base[nx:]
+    else:
+        dae = _system(structure, directions, method == "augmented_block_diagonal").dae
     return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
 
 
@@ -286,6 +314,12 @@ def _casadi_forward(
 
 
 @functools.lru_cache(maxsize=16)
+def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_points: int) -> BufferedFunction:
+    fn = _system(structure, directions).algebraic_sensitivity
+    return BufferedFunction(fn.map("algebraic_sensitivity_map", "serial", n_points, [3], []))
+
+
+@functools.lru_cache(maxsize=16)
 def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int) -> BufferedFunction:
     fn = _system(structure, directions).outputs
     return BufferedFunction(fn.map("sensitivity_outputs_map", "serial", n_points, [3], []))
@@ -315,15 +349,15 @@ def simulate_sensitivities(
     duration, interval : float
         Simulated time and output spacing, s.
     reltol, abstol : float
-        IDAS tolerances of the states (the sensitivities are kept out of the
-        error test, see :func:`_sensitivity_idas_options`).
+        IDAS tolerances.
 
     Notes
     -----
     The methods of :data:`SENSITIVITY_METHODS` are tried in turn until one
-    passes: the augmented DAE with its exact Jacobian (fastest), the same with
-    a block-diagonal Jacobian, and casadi's own forward sensitivities. Each
-    fails at some touchdowns or rope-slack corners that the others pass.
+    passes: the reduced DAE (the algebraic sensitivities eliminated), the
+    augmented DAE with its exact Jacobian and then with a block-diagonal one
+    (both with the sensitivities out of the error test), and casadi's own
+    forward sensitivities. ``SensitivityRun.method`` says which one ran.
 
     Returns
     -------
@@ -363,19 +397,16 @@ def simulate_sensitivities(
                 steps = -1  # not reported by the Jacobian path
             else:
                 integrator = _integrator(
-                    structure,
-                    directions,
-                    duration,
-                    interval,
-                    reltol,
-                    abstol,
-                    max_num_steps,
-                    method == "augmented_block_diagonal",
+                    structure, directions, duration, interval, reltol, abstol, max_num_steps, method
                 )
+                z_start = z0[:nz] if method == "reduced" else z0
                 with _stderr_silenced(k < len(order) - 1):  # SUNDIALS prints a failure it then returns
-                    xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
+                    xf, zf = integrator(x0=x0, z0=z_start, p=p)[:2]
                 x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
-                z = np.hstack([z0[:, None], zf.reshape(-1, z0.size).T])
+                z = np.hstack([z_start[:, None], zf.reshape(-1, z_start.size).T])
+                if method == "reduced":
+                    sz = _mapped_algebraic(structure, directions, t.size)(t=t, x=x, z=z, p=p)[0]
+                    z = np.vstack([z, sz.reshape(t.size, nz * nw).T])
                 steps = int(integrator.stats()["nsteps"])
         except RuntimeError as err:
             failures.append(err)

@@ -19,9 +19,6 @@ import numpy as np
 from .parameters import GRAVITY, Problem
 from .results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
 
-REST_WINDOW = 1.0
-"""s: the equipment must be at rest over this last part of the run."""
-
 
 @dataclass(frozen=True)
 class Tolerances:
@@ -88,9 +85,16 @@ def check_constraints(problem: Problem, result: LandingResult, tolerances: Toler
     for i, name in enumerate("BC"):
         add(f"stroke {name}", m.max_stroke[i], stroke_limit, "<=", "m", tolerances.stroke)
     add("end stop reached", float(any(m.endstop_hit)), 0.0, "<=", "-", 0.0)
-    last = t >= t[-1] - REST_WINDOW
+    last = t >= t[-1] - o.rest_window
     corner = float(np.max(np.abs(out["attach_velocity"][:, last])))
-    add("corner speed over the last second", corner, o.rest_speed, "<=", "m/s", tolerances.speed * o.rest_speed)
+    add(
+        f"corner speed over the last {o.rest_window:g} s",
+        corner,
+        o.rest_speed,
+        "<=",
+        "m/s",
+        tolerances.speed * o.rest_speed,
+    )
     weight = problem.total_mass * GRAVITY
     add(
         "rope tension at the end",

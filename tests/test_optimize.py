@@ -128,13 +128,33 @@ def test_peak_gradient_matches_resimulation(paper):
 
 
 @pytest.fixture(scope="module")
-def sizing_quadratic():
-    problem = load_problem(PROBLEMS / "size_isolator.toml", ['optimize.damping_laws=["quadratic"]'])
+def sizing_linear():
+    """The linear law (the quicker of the two: about 20 s; the quadratic one takes about 60 s)."""
+    problem = load_problem(PROBLEMS / "size_isolator.toml", ['optimize.damping_laws=["linear"]'])
     return problem, run_design_study(problem, hybrid=True)
 
 
-def test_sizing_beats_the_paper_design_and_holds_every_constraint(sizing_quadratic):
-    problem, study = sizing_quadratic
+def test_row_selection_keeps_peaks_and_near_limit_samples():
+    from isolator_opt.optimize import NEIGHBOURS, select_rows, violated_rows
+
+    n = 30
+    a = np.zeros(n)
+    a[10], a[20] = 0.5, -0.4  # two peaks above half the largest
+    a[25] = 0.1  # one below
+    stroke = np.full(n, 0.3)
+    stroke[15] = 0.8  # within 0.2 of the 0.9 limit
+    blocks = [("objective", 0, n, -np.inf, np.inf), ("stroke_B", 0, n, -np.inf, 0.9)]
+    y = np.concatenate([a, stroke])
+    active = select_rows(blocks, y, np.zeros(y.size, dtype=bool), None)
+    assert active[10] and active[20] and not active[25]
+    assert active[10 + NEIGHBOURS] and not active[10 + NEIGHBOURS + 1]
+    assert active[n + 15] and not active[n + 5]
+    bad = violated_rows(blocks, y, sigma=0.45, tol=1e-6)
+    assert bad[10] and not bad[20] and not bad[n:].any()
+
+
+def test_sizing_beats_the_paper_design_and_holds_every_constraint(sizing_linear):
+    problem, study = sizing_linear
     assert study.converged
     assert study.constraints_ok and study.best.verification.hybrid_ok
     data = study.to_json_dict()
@@ -142,7 +162,7 @@ def test_sizing_beats_the_paper_design_and_holds_every_constraint(sizing_quadrat
     for key in ("design", "metrics", "baseline_metrics", "constraints_ok", "solver"):
         assert key in data
     assert data["solver"]["smoothing_sequence"] == [4.0, 1.0]
-    assert data["design"]["damping_law"] == "quadratic"
+    assert data["design"]["damping_law"] == "linear"
     # the optimiser's sampled objective and the verification agree (sampling, smoothing)
     law = data["laws"][0]
     assert law["optimiser_objective_m_per_s2"] == pytest.approx(law["objective_m_per_s2"], rel=0.03)
@@ -150,14 +170,14 @@ def test_sizing_beats_the_paper_design_and_holds_every_constraint(sizing_quadrat
 
 
 @pytest.mark.slow
-def test_sizing_optimum_no_worse_than_a_brute_force_grid(sizing_quadratic):
-    problem, study = sizing_quadratic
+def test_sizing_optimum_no_worse_than_a_brute_force_grid(sizing_linear):
+    problem, study = sizing_linear
     best = study.best.objective
     K_opt = study.best.solve.space.values(study.best.solve.w)["K"]
     feasible = []
     for K in np.linspace(0.9 * K_opt, 2.0 * K_opt, 4):
-        for C in np.geomspace(5e5, 2e7, 6):
-            trial = problem.replace(isolator={"stiffness": K, "damping": C, "damping_law": "quadratic"})
+        for C in np.geomspace(1e5, 2e7, 6):
+            trial = problem.replace(isolator={"stiffness": K, "damping": C, "damping_law": "linear"})
             result = simulate(tight(trial))
             if all_ok(check_constraints(problem, result, SMOOTH_TOLERANCES)):
                 feasible.append(objective_value(problem, result))
