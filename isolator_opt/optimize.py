@@ -473,19 +473,21 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             t_round = time.perf_counter()
             runs0 = evaluator.runs
             w_start = w
-            w_hard, sigma_new, stats, slack_left = _solve_rows(
-                stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=False
-            )
-            w = w_hard
-            if str(stats["return_status"]) not in IPOPT_SUCCESS:
-                # hard limits failed (typically a start that breaks a newly seen limit,
-                # and a restoration phase that drifts): the same solve with elastic limits
-                w_el, sigma_el, stats_el, slack_el = _solve_rows(
-                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=True
+            # the first solve of a stage starts feasible on its rows: hard limits first.
+            # A later one starts on samples the last solve broke: elastic limits first
+            # (measured: hard limits drifted there in the co-design; elastic ones stalled
+            # on the first solve of a payout stage, which the hard solve met)
+            order = (False, True) if round_ == 1 else (True, False)
+            total_iterations = 0
+            for elastic in order:
+                w_try, sigma_try, stats, slack_try = _solve_rows(
+                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=elastic
                 )
-                if str(stats_el["return_status"]) in IPOPT_SUCCESS:
-                    w, sigma_new, slack_left = w_el, sigma_el, slack_el
-                    stats = {**stats_el, "iter_count": stats["iter_count"] + stats_el["iter_count"]}
+                total_iterations += int(stats["iter_count"])
+                if str(stats["return_status"]) in IPOPT_SUCCESS:
+                    break
+            w, sigma_new, slack_left = w_try, sigma_try, slack_try
+            stats = {**stats, "iter_count": total_iterations}
             status = str(stats["return_status"])
             ipopt_ok = status in IPOPT_SUCCESS
             limits_met = slack_left <= ELASTIC_TOLERANCE
