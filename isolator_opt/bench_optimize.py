@@ -44,12 +44,8 @@ def _slsqp(problem: Problem, law: str, max_iterations: int) -> dict[str, Any]:
     blocks = evaluator.blocks()
     n_w = space.size
 
-    def split(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        y, jac = evaluator.evaluate(w)
-        return y, jac
-
     def constraints(x: np.ndarray) -> np.ndarray:
-        y, _ = split(x[:n_w])
+        y, _ = evaluator.evaluate(x[:n_w])
         sigma = x[n_w]
         parts, offset = [], 0
         for name, _, n, lo, hi in blocks:
@@ -65,7 +61,7 @@ def _slsqp(problem: Problem, law: str, max_iterations: int) -> dict[str, Any]:
         return np.concatenate(parts)
 
     def jacobian(x: np.ndarray) -> np.ndarray:
-        _, jac = split(x[:n_w])
+        _, jac = evaluator.evaluate(x[:n_w])
         rows, offset = [], 0
         for name, _, n, lo, hi in blocks:
             seg = jac[offset : offset + n]

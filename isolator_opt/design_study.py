@@ -29,7 +29,7 @@ from .design import DesignSpace, design_space, phase_shifted, prepare, scenario_
 from .errors import SolverError
 from .hybrid import simulate_hybrid
 from .optimize import SolveResult, solve_design
-from .parameters import Problem
+from .parameters import GRAVITY, Problem
 from .results import LandingResult
 from .simulate import simulate
 from .verification import (
@@ -214,7 +214,7 @@ def _law_dict(outcome: LawOutcome) -> dict[str, Any]:
     return {
         "design": outcome.solve.space.describe(outcome.solve.w),
         "objective_m_per_s2": outcome.objective,
-        "optimiser_objective_m_per_s2": outcome.solve.objective_g * 9.80665,
+        "optimiser_objective_m_per_s2": outcome.solve.objective_g * GRAVITY,
         "constraints_ok": v.ok,
         "hybrid_constraints_ok": v.hybrid_ok,
         "hybrid_objective_m_per_s2": None if v.hybrid is None else objective_value(outcome.solve.problem, v.hybrid),  # type: ignore[arg-type]

@@ -473,6 +473,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             t_round = time.perf_counter()
             runs0 = evaluator.runs
             w_start = w
+            sigma_start = evaluator.peak(w_start) if sigma is None else sigma  # w_start is the cached point
             # the first solve of a stage starts feasible on its rows: hard limits first.
             # A later one starts on samples the last solve broke: elastic limits first
             # (measured: hard limits drifted there in the co-design; elastic ones stalled
@@ -497,7 +498,6 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             missed = violated_rows(blocks, y_full, sigma_new, o.tol)
             # a solve that ended on its trust box but no longer lowers the peak has only
             # moved along a flat direction: it does not need another round
-            sigma_start = evaluator.peak(w_start) if sigma is None else sigma
             boxed = _on_trust_box(space, w_start, w) and (sigma_start - sigma_new) > 1e-4 * sigma_new
             history.append(
                 StageRecord(

@@ -524,12 +524,7 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
         field = _field_of(section, key)[0]  # type: ignore[index]  # parse_override checked the key
         if field == "kind" and section in KIND_FIELDS:
             _drop_for_new_kind(source, section, table, origins, value)
-        for other in list(table):
-            other_field = _field_of(section, str(other))
-            if other != key and other_field is not None and other_field[0] == field:
-                del table[other]
-                origins.pop((section, str(other)), None)
-        table[key] = value
+        _set_entry(table, section, key, value, origins)
         origins[(section, key)] = OVERRIDE_SOURCE
     return _build(merged, source, origins)
 
@@ -577,29 +572,30 @@ def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any]
             base[section] = table
             continue
         target = base[section]
-        new_kind = table.get("kind")
-        if section in KIND_FIELDS and isinstance(new_kind, str) and new_kind in KIND_FIELDS[section]:
-            old_kind = target.get("kind", getattr(_defaults(section), "kind"))
-            for key in list(target):
-                found = _field_of(section, str(key))
-                kinds = KIND_FIELDS[section]
-                if found and old_kind in kinds and found[0] in kinds[old_kind] and found[0] not in kinds[new_kind]:
-                    del target[key]
+        if section in KIND_FIELDS and "kind" in table:
+            _drop_for_new_kind(base_path, section, target, origins, table["kind"])
         for key, value in table.items():
-            field = _field_of(section, str(key))
-            for other in list(target):
-                other_field = _field_of(section, str(other))
-                if field is not None and other_field is not None and other_field[0] == field[0]:
-                    del target[other]
-            target[key] = value
+            _set_entry(target, section, str(key), value, origins)
             origins.pop((section, str(key)), None)
     return base, origins
+
+
+def _set_entry(table: dict[str, Any], section: str, key: str, value: Any, origins: dict[tuple[str, str], str]) -> None:
+    """Set ``table[key]``, removing the entry of the same field under another spelling (SI key or alias)."""
+    found = _field_of(section, key)
+    if found is not None:
+        for other in list(table):
+            other_field = _field_of(section, str(other))
+            if other != key and other_field is not None and other_field[0] == found[0]:
+                del table[other]
+                origins.pop((section, str(other)), None)
+    table[key] = value
 
 
 def _drop_for_new_kind(
     source: str, section: str, table: dict[str, Any], origins: Mapping[tuple[str, str], str], new_kind: Any
 ) -> None:
-    """Drop the file's entries used only by the file's kind when ``--set`` switches kind."""
+    """Drop the entries used only by the table's own kind when ``--set`` or an extending file switches kind."""
     kinds = KIND_FIELDS[section]
     if not isinstance(new_kind, str) or new_kind not in kinds:
         return  # the bad kind is reported when the problem is built

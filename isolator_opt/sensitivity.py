@@ -106,6 +106,8 @@ class _System:
     initial: ca.Function
     outputs: ca.Function
     output_sizes: tuple[int, ...]
+    E: ca.DM
+    """dp/dw: the design's directions in the parameter vector"""
 
 
 def _block_diagonal_dae(dae: dict[str, Any], E: ca.DM, nw: int) -> dict[str, Any]:
@@ -143,7 +145,7 @@ def _block_diagonal_dae(dae: dict[str, Any], E: ca.DM, nw: int) -> dict[str, Any
 
 
 @functools.lru_cache(maxsize=16)
-def _system(structure: ModelStructure, directions: Directions, block_diagonal: bool = False) -> _System:
+def _system(structure: ModelStructure, directions: Directions) -> _System:
     model = build_model(structure)
     dae = model.dae
     t, x, z, p = dae["t"], dae["x"], dae["z"], dae["p"]
@@ -158,17 +160,14 @@ def _system(structure: ModelStructure, directions: Directions, block_diagonal: b
     def variation(expr: Any, x_: Any, z_: Any, p_: Any, S_: Any, Sz_: Any) -> Any:
         return ca.jacobian(expr, x_) @ S_ + ca.jacobian(expr, z_) @ Sz_ + ca.jacobian(expr, p_) @ E
 
-    if block_diagonal:
-        aug = _block_diagonal_dae(dae, E, nw)
-    else:
-        aug = {
-            "t": t,
-            "x": ca.vertcat(x, ca.vec(S)),
-            "z": ca.vertcat(z, ca.vec(Sz)),
-            "p": p,
-            "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
-            "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
-        }
+    aug = {
+        "t": t,
+        "x": ca.vertcat(x, ca.vec(S)),
+        "z": ca.vertcat(z, ca.vec(Sz)),
+        "p": p,
+        "ode": ca.vertcat(dae["ode"], ca.vec(variation(dae["ode"], x, z, p, S, Sz))),
+        "alg": ca.vertcat(dae["alg"], ca.vec(variation(dae["alg"], x, z, p, S, Sz))),
+    }
     # reduced: S_z = -g_z^-1 (g_x S + g_p E) in closed form (g_z is diagonal: one
     # contact per plunger), so IDAS iterates only on the states' sensitivities
     g = dae["alg"]
@@ -206,7 +205,7 @@ def _system(structure: ModelStructure, directions: Directions, block_diagonal: b
         ["t", "x", "z", "p"],
         [f"{kind}{name}" for name in SENSITIVITY_OUTPUTS for kind in ("", "d_")],
     )
-    return _System(aug, reduced, algebraic_sensitivity, initial, outputs, tuple(sizes))
+    return _System(aug, reduced, algebraic_sensitivity, initial, outputs, tuple(sizes), E)
 
 
 SENSITIVITY_METHODS = ("reduced", "augmented", "augmented_block_diagonal", "casadi_forward")
@@ -266,8 +265,10 @@ def _integrator(
         # here the sensitivities stay in the error test: out of it, the reduced form's
         # sensitivities drifted after the first touchdown (measured: 1e4 off by 19 s)
         opts["abstolv"] = base[:nx] * (1 + nw) + base[nx:]
+    elif method == "augmented_block_diagonal":
+        dae = _block_diagonal_dae(build_model(structure).dae, _system(structure, directions).E, nw)
     else:
-        dae = _system(structure, directions, method == "augmented_block_diagonal").dae
+        dae = _system(structure, directions).dae
     return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
 
 
@@ -296,13 +297,11 @@ def _casadi_forward(
     F = ca.integrator("landing_casadi_forward", "idas", model.dae, 0.0, grid[1:], opts)
     nx, nz, nw = model.dae["x"].numel(), model.dae["z"].numel(), directions.size
     n_p = model.dae["p"].numel()
-    E = np.zeros((n_p, nw))
-    for j, (name, scale) in enumerate(zip(directions.names, directions.scales, strict=True)):
-        E[model.index(name), j] = scale
+    E = _system(structure, directions).E
     x0, z0, p = ca.MX.sym("x0", nx), ca.MX.sym("z0", nz), ca.MX.sym("p", n_p)
     S0, Sz0 = ca.MX.sym("S0", nx, nw), ca.MX.sym("Sz0", nz, nw)
     w = ca.MX.sym("w", nw)
-    r = F(x0=x0 + S0 @ w, z0=z0 + Sz0 @ w, p=p + ca.DM(E) @ w)
+    r = F(x0=x0 + S0 @ w, z0=z0 + Sz0 @ w, p=p + E @ w)
     xf, zf = ca.vec(r["xf"]), ca.vec(r["zf"])
     jx, jz = ca.jacobian(xf, w), ca.jacobian(zf, w)
     zero = ca.DM.zeros(nw)
