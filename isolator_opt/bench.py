@@ -505,6 +505,7 @@ def run_sweep_benchmark(
         "in_worker_mean_ms": 1e3 * float(np.mean([o["wall_time_s"] for o in outcomes])),
         "failed": sum(not o["ok"] for o in outcomes),
         "retried": sum(1 for o in outcomes if o["ok"] and o.get("retried")),
+        "resumed": sum(1 for o in outcomes if o["ok"] and (o.get("retried") or {}).get("mode") == "resumed"),
         "speedup": {
             "landings": len(subset),
             "serial_s": serial_s,
@@ -525,7 +526,8 @@ def format_sweep_benchmark(report: dict[str, Any]) -> str:
             f"Fig. 7 grid {report['grid'][0]} x {report['grid'][1]}: {report['landings']} landings in "
             f"{report['wall_s']:.1f} s with {report['workers']} processes = {report['per_landing_ms']:.1f} ms per "
             f"landing ({report['in_worker_mean_ms']:.1f} ms inside a worker); {report['failed']} failed, "
-            f"{report['retried']} needed the tighter retry",
+            f"{report['retried']} needed tighter tolerances ({report['resumed']} resumed from just before the"
+            " failure, the rest re-run)",
             f"parallel speed-up on {sp['landings']} landings: {sp['serial_s']:.2f} s serial / {sp['parallel_s']:.2f} s "
             f"= {sp['speedup']:.2f}x (results identical: {sp['identical_results']})",
             f"target: {report['target']['landings']} landings under {report['target']['wall_s']:.0f} s: "

@@ -220,7 +220,8 @@ class Solver:
     max_num_steps: int = spec("-", "IDAS step limit per output interval", "integer>=1", 100000)
     retry_tighter: bool = spec(
         "-",
-        "after an IDAS failure, retry with both tolerances 10x, then 100x tighter (recorded in the result)",
+        "after an IDAS failure, resume just before it 10x (then 100x) tighter for 1 s; if that fails,"
+        " re-run all at 10x, then 100x tighter (recorded in the result)",
         None,
         True,
     )

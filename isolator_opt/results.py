@@ -17,7 +17,7 @@ thresholds, each with its reason:
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -94,8 +94,18 @@ class LandingMetrics:
     """largest vertical speed of B or C over the last second of the run, m/s (why a run did not complete)"""
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-able dict."""
-        return asdict(self)
+        """Plain JSON-able dict (lists and dicts copied, so that it owns its data)."""
+        # dataclasses.asdict deep-copies every float: a third of a millisecond a
+        # landing, which a sweep pays 1,600 times
+        return {f.name: _plain_copy(getattr(self, f.name)) for f in fields(self)}
+
+
+def _plain_copy(value: Any) -> Any:
+    if isinstance(value, list):
+        return [_plain_copy(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    return value
 
 
 @dataclass

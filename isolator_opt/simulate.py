@@ -8,6 +8,7 @@ only pays for the integration. Nothing here prints or plots.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import os
 import re
@@ -176,24 +177,30 @@ METRIC_OUTPUTS = (
 
 
 @functools.lru_cache(maxsize=32)
-def _output_function(structure: ModelStructure, names: tuple[str, ...], jit: bool) -> ca.Function:
+def _output_function(structure: ModelStructure, names: tuple[str, ...]) -> ca.Function:
     model = build_model(structure)
     ins = model.outputs.sx_in()
     values = model.outputs.call(ins)
     all_names = model.outputs.name_out()
-    opts: dict[str, Any] = {}
-    if jit:
-        # compiled: about 4x faster on a whole landing's grid
-        opts = jit_options(("-O2",))
     picked = [values[all_names.index(n)] for n in names]
-    return ca.Function("landing_outputs", ins, picked, ["t", "x", "z", "p"], list(names), opts)
+    return ca.Function("landing_outputs", ins, picked, ["t", "x", "z", "p"], list(names))
 
 
 @functools.lru_cache(maxsize=32)
 def _buffered_outputs(structure: ModelStructure, n_points: int, names: tuple[str, ...], jit: bool) -> BufferedFunction:
-    fn = _output_function(structure, names, jit)
+    fn = _output_function(structure, names)
     # the parameter vector is shared by all points: not repeated in the map
-    return BufferedFunction(fn.map("landing_outputs_map", "serial", n_points, [3], []))
+    mapped = fn.map("landing_outputs_map", "serial", n_points, [3], [])
+    if jit:
+        # compiled as a whole, the loop over the points included: a compiled
+        # point function called from casadi's map pays casadi's per-call
+        # overhead at every point (measured on a 60 s landing's 12,001 points:
+        # 4.8 ms that way, 1.8 ms this way; one compilation per grid size)
+        ins = [ca.MX.sym(name, mapped.sparsity_in(i)) for i, name in enumerate(mapped.name_in())]
+        mapped = ca.Function(
+            "landing_outputs_map", ins, mapped.call(ins), mapped.name_in(), mapped.name_out(), jit_options(("-O3",))
+        )
+    return BufferedFunction(mapped)
 
 
 @functools.lru_cache(maxsize=16)
@@ -244,6 +251,11 @@ def integrator_for(problem: Problem) -> ca.Function:
     return _integrator(*_integrator_key(problem))
 
 
+def integrator_for_buffered(problem: Problem) -> BufferedFunction:
+    """:func:`integrator_for`, wrapped for zero-copy calls (cached: one per structure, grid and tolerances)."""
+    return _buffered_integrator(*_integrator_key(problem))
+
+
 def _idas_status(message: str) -> str:
     """The IDAS flag (e.g. ``IDA_CONV_FAIL``) in a CasADi error message, else ``"IDAS_FAILED"``."""
     found = re.findall(r"IDA_[A-Z_]+", message)
@@ -271,9 +283,18 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     Raises
     ------
     SolverError
-        If IDAS fails (after the retries with 10x and 100x tighter
-        tolerances that ``solver.retry_tighter`` asks for); ``status`` holds
-        the IDAS flag.
+        If IDAS fails (after the retries that ``solver.retry_tighter`` asks
+        for); ``status`` holds the IDAS flag.
+
+    Notes
+    -----
+    With ``solver.retry_tighter``, a failure part-way is first met by a
+    resume (:func:`_integrate`): the run goes on from just before the failure
+    with tolerances 10x (then 100x) tighter for :data:`TIGHT_STRETCH_S`, then
+    at the problem's tolerances again. Only if that fails is the whole
+    landing re-run at 10x, then 100x tighter tolerances. ``solver["retried"]``
+    records which (``mode`` "resumed" or "rerun", the first failure's
+    status, the tightest reltol used, the resume times).
     """
     try:
         return _simulate(problem, outputs)
@@ -294,7 +315,12 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
             failure = err
             continue
         result.problem = problem
-        result.solver["retried"] = {"first_status": first_status.status, "reltol": tighter.solver.reltol}
+        result.solver["retried"] = {
+            "mode": "rerun",
+            "first_status": first_status.status,
+            "reltol": tighter.solver.reltol,
+            "resumed_at_s": [],
+        }
         return result
     raise failure
 
@@ -304,14 +330,8 @@ def _simulate(problem: Problem, outputs: str) -> LandingResult:
     model = build_model(structure)
     p = model.parameter_vector(problem)
     x0, z0 = (np.asarray(v).ravel() for v in model.initial_state(p))
-    integrator = _buffered_integrator(*_integrator_key(problem))
     start = time.perf_counter()
-    xf, zf = _run(integrator, x0, z0, p)
-    stats = integrator.stats()
-    t = output_grid(problem.solver.duration, problem.solver.output_interval)
-    # the first point is the exact initial state (IDAS returns t > 0 only)
-    x = np.vstack([x0, xf])
-    z = np.vstack([z0, zf])
+    t, x, z, stats, retried = _integrate(problem, structure, x0, z0, p)
     if outputs not in ("all", "metrics"):
         raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
     names = OUTPUT_NAMES if outputs == "all" else METRIC_OUTPUTS
@@ -341,13 +361,148 @@ def _simulate(problem: Problem, outputs: str) -> LandingResult:
         "error_test_failures": int(stats["netfails"]),
         "newton_failures": int(stats["nncfails"]),
         "wall_time_s": wall,
-        "smoothing": problem.to_dict()["smoothing"],
-        "retried": None,
+        "smoothing": dataclasses.asdict(problem.smoothing),
+        "retried": retried,
     }
     states = {name: x[:, i].copy() for i, name in enumerate(STATE_NAMES)}
     states.update({name: z[:, i].copy() for i, name in enumerate(ALGEBRAIC_NAMES)})
     metrics = compute_metrics(problem, t, outputs)
     return LandingResult(problem=problem, t=t, states=states, outputs=outputs, metrics=metrics, solver=solver_info)
+
+
+RESUME_BACKOFF = 2
+"""Output points to step back from an IDAS failure before resuming (the last
+states before it are accepted, but the step that failed may have started from
+them already off the contact's branch)."""
+
+TIGHT_STRETCH_S = 1.0
+"""s: how long a resumed run keeps the tighter tolerances (a violent touchdown,
+the case that fails, is over within milliseconds; its bounces within a second)."""
+
+SEGMENT_S = 5.0
+"""s: the segments in which a resumed run goes on at the problem's tolerances
+(an IDAS restart costs about 20 steps, 0.1 ms)."""
+
+_STAT_KEYS = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
+
+
+def _integrate(
+    problem: Problem, structure: ModelStructure, x0: np.ndarray, z0: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int], dict[str, Any] | None]:
+    """The landing on the output grid: ``t``, states ``x`` (N x 8) and ``z`` (N x 2), IDAS counters, resume record.
+
+    One IDAS run over the whole grid. If it fails part-way and
+    ``solver.retry_tighter`` is on, the rows it reached are kept and the run
+    resumes :data:`RESUME_BACKOFF` points before the failure: first
+    :data:`TIGHT_STRETCH_S` at 10x tighter tolerances (100x if that fails
+    too), then segments of :data:`SEGMENT_S` at the problem's own, each
+    resumed the same way if it fails. Measured on a Fig. 7 grid (violent sea
+    states, 15 % of them fail at reltol 1e-6 where a plunger slams down at
+    3 m/s): a whole re-run at 1e-7 cost 45-62 ms a landing, the failed
+    attempt 10-19 ms more; the resume integrates only the slam tightly.
+
+    Raises
+    ------
+    SolverError
+        If the first run fails and resuming is off, or if a resumed stretch
+        fails at 100x tighter tolerances.
+    """
+    s = problem.solver
+    t = output_grid(s.duration, s.output_interval)
+    last = t.size - 1
+    x = np.empty((t.size, x0.size))
+    z = np.empty((t.size, z0.size))
+    # the first point is the exact initial state (IDAS returns t > 0 only)
+    x[0], z[0] = x0, z0
+    stats = dict.fromkeys(_STAT_KEYS, 0)
+    main = integrator_for_buffered(problem)
+    reached, failure = _run_partial(main, x0, z0, p, x[1:], z[1:])
+    _add_stats(stats, main)
+    if failure is None:
+        return t, x, z, stats, None
+    if not s.retry_tighter:
+        raise failure
+    k = max(0, reached - RESUME_BACKOFF)  # the row to resume from
+    resumed: list[float] = []
+    tightest = s.reltol
+    while k < last:
+        resumed.append(float(t[k]))
+        for factor in (10.0, 100.0):
+            stretch = _segment_integrator(problem, structure, TIGHT_STRETCH_S, factor)
+            reached, err = _run_partial(stretch, x[k], z[k], np.append(p, t[k]), x[k + 1 :], z[k + 1 :])
+            _add_stats(stats, stretch)
+            if err is None:
+                break
+        if err is not None:
+            raise SolverError(
+                f"IDAS failed again after resuming at t = {t[k]:.4f} s with 100x tighter tolerances: {err}", err.status
+            )
+        tightest = min(tightest, s.reltol / factor)
+        k += reached
+        while k < last:
+            segment = _segment_integrator(problem, structure, SEGMENT_S, 1.0)
+            reached, err = _run_partial(segment, x[k], z[k], np.append(p, t[k]), x[k + 1 :], z[k + 1 :])
+            _add_stats(stats, segment)
+            if err is None or k + reached >= last:
+                k += reached
+                continue
+            k = max(k, k + reached - RESUME_BACKOFF)
+            break
+    retried = {"mode": "resumed", "first_status": failure.status, "reltol": tightest, "resumed_at_s": resumed}
+    return t, x, z, stats, retried
+
+
+def _segment_integrator(problem: Problem, structure: ModelStructure, length: float, factor: float) -> BufferedFunction:
+    """IDAS over ``length`` s on the output grid from a given start, tolerances ``factor`` x tighter."""
+    s = problem.solver
+    return _window_integrator(
+        structure, length, s.output_interval, s.reltol / factor, s.abstol / factor, s.max_num_steps, _jit_for(s, factor)
+    )
+
+
+def _jit_for(solver: Any, factor: float) -> bool:
+    """Whether to compile an integrator of the retry path ``factor`` x tighter.
+
+    The tighter ones integrate a second or less, in a few landings of a
+    sweep: their compilation (0.3 s per worker process) would cost more than
+    it saves, so only the problem's own tolerances are compiled.
+    """
+    return bool(solver.jit) and factor == 1.0
+
+
+def _add_stats(total: dict[str, int], integrator: BufferedFunction) -> None:
+    stats = integrator.stats()
+    for key in _STAT_KEYS:
+        total[key] += int(stats[key])
+
+
+def _run_partial(
+    integrator: BufferedFunction, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, x_out: np.ndarray, z_out: np.ndarray
+) -> tuple[int, SolverError | None]:
+    """One IDAS run that may fail part-way; its rows go into ``x_out``/``z_out`` (as many as fit).
+
+    Returns the number of rows written (the output points reached before
+    any failure) and the failure, if any. casadi writes each output point
+    into the result buffers as it reaches it, so the rows before a failure are
+    IDAS's accepted solution; the rows after it are detected as NaN.
+    """
+    for res in integrator.res[:2]:
+        res[:] = np.nan
+    failure = None
+    try:
+        integrator(x0=x0, z0=z0, p=p)
+    except RuntimeError as err:
+        failure = SolverError(f"IDAS failed: {err}", _idas_status(str(err)))
+    x = integrator.res[0].reshape(-1, x0.size)  # column-major n x N nonzeros = rows of N x n
+    z = integrator.res[1].reshape(-1, z0.size)
+    finite = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(z), axis=1)
+    reached = int(np.argmin(finite)) if not finite.all() else finite.size
+    if failure is None and reached < finite.size:
+        failure = SolverError("IDAS returned non-finite states", "NAN_STATE")
+    n = min(reached, x_out.shape[0])
+    x_out[:n] = x[:n]
+    z_out[:n] = z[:n]
+    return n, failure
 
 
 def _run(integrator: BufferedFunction, x0: np.ndarray, z0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -421,7 +576,10 @@ def _refine(
     """
     s = problem.solver
     window = min(s.refine_window, float(t[-1]))
-    integ = _window_integrator(structure, window, s.refine_interval, s.reltol, s.abstol, s.max_num_steps, s.jit)
+    # a window that fails at the problem's tolerances (inside a violent
+    # touchdown) is tried again 10x tighter from the same point, as the main
+    # run would be, before it is started earlier (which moves its end)
+    factors = (1.0, 10.0) if s.retry_tighter else (1.0,)
     local = output_grid(window, s.refine_interval)[1:]
     windows: list[tuple[float, float]] = []
     for begin in refinement_starts(problem, t, outputs):
@@ -432,8 +590,8 @@ def _refine(
             if begin + window > float(t[-1]):
                 continue
         windows.append((begin, begin + window))
-    pieces_t, pieces_x, pieces_z, pieces_o = [t], [x], [z], [outputs]
-    keep = np.ones(t.size, dtype=bool)
+    # each accepted window: (first main point it replaces, first main point after it, t, x, z, outputs)
+    segments: list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]] = []
     steps = 0
     failed: list[float] = []
     done: list[tuple[float, float]] = []
@@ -447,11 +605,23 @@ def _refine(
         for k_start in (k, k - 1, k - 2):
             if k_start < 0 or t[k_start] < earliest:
                 break
-            try:
-                result = _run(integ, x[k_start], z[k_start], np.append(p, float(t[k_start])))
-            except SolverError:
-                continue
-            break
+            for factor in factors:
+                integ = _window_integrator(
+                    structure,
+                    window,
+                    s.refine_interval,
+                    s.reltol / factor,
+                    s.abstol / factor,
+                    s.max_num_steps,
+                    _jit_for(s, factor),
+                )
+                try:
+                    result = _run(integ, x[k_start], z[k_start], np.append(p, float(t[k_start])))
+                except SolverError:
+                    continue
+                break
+            if result is not None:
+                break
         if result is None:
             failed.append(float(t[k]))
             continue
@@ -460,21 +630,23 @@ def _refine(
         steps += int(integ.stats()["nsteps"])
         tw = t_start + local
         done.append((t_start, float(tw[-1])))
-        pieces_t.append(tw)
-        pieces_x.append(xw)
-        pieces_z.append(zw)
-        pieces_o.append(evaluate_outputs(structure, tw, xw, zw, p, tuple(outputs), s.jit))
-        keep &= ~((t > t_start) & (t <= tw[-1]))
-    order = np.argsort(np.concatenate([pieces_t[0][keep], *pieces_t[1:]]), kind="stable")
+        ow = evaluate_outputs(structure, tw, xw, zw, p, tuple(outputs), s.jit)
+        # the window replaces the main points in (t_start, tw[-1]]
+        segments.append((k_start + 1, int(np.searchsorted(t, tw[-1], side="right")), tw, xw, zw, ow))
 
-    def merged(arrays: list[np.ndarray], axis: int) -> np.ndarray:
-        first = np.compress(keep, arrays[0], axis=axis)
-        return np.take(np.concatenate([first, *arrays[1:]], axis=axis), order, axis=axis)
+    def merged(main: np.ndarray, windowed: list[np.ndarray], time_last: bool) -> np.ndarray:
+        # windows are in time order and do not overlap: interleave slices, no sort
+        parts, previous = [], 0
+        for (first, after, *_), piece in zip(segments, windowed):
+            parts += [main[..., previous:first] if time_last else main[previous:first], piece]
+            previous = after
+        parts.append(main[..., previous:] if time_last else main[previous:])
+        return np.concatenate(parts, axis=-1 if time_last else 0)
 
-    t_all = merged(pieces_t, 0)
-    x_all = merged(pieces_x, 0)
-    z_all = merged(pieces_z, 0)
-    out_all = {name: merged([o[name] for o in pieces_o], -1) for name in outputs}
+    t_all = merged(t, [seg[2] for seg in segments], False)
+    x_all = merged(x, [seg[3] for seg in segments], False)
+    z_all = merged(z, [seg[4] for seg in segments], False)
+    out_all = {name: merged(outputs[name], [seg[5][name] for seg in segments], True) for name in outputs}
     return t_all, x_all, z_all, out_all, done, failed, steps
 
 

@@ -83,7 +83,7 @@ def run_sweep(
     problems: Sequence[Problem],
     *,
     workers: int | None = None,
-    chunk_size: int = 16,
+    chunk_size: int = 4,
     on_progress: Callable[[int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Outcomes of ``problems`` (in order), computed by ``workers`` processes.
