@@ -127,6 +127,7 @@ class LandingEvaluator:
                         reltol=o.reltol / factor,
                         abstol=o.abstol / factor,
                         max_num_steps=self.problem.solver.max_num_steps,
+                        jit=o.jit,
                     )
                     break
                 except SolverError:
@@ -332,6 +333,10 @@ class StageRecord:
     """1 for the first solve of a stage; each later one adds the samples the last solution broke"""
     rows: int
     """samples (of all scenarios) the NLP constrained in this solve"""
+    trust_radius: float = 0.0
+    """largest move of each scaled design variable allowed to this solve"""
+    accepted: bool = True
+    """whether the next solve starts from this one's design (False: rejected, the trust radius halved)"""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data."""
@@ -469,11 +474,20 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         blocks = evaluator.blocks()
         y_full, _ = evaluator.evaluate(w)
         active = select_rows(blocks, y_full, np.zeros(y_full.size, dtype=bool), sigma)
+        # the best design of this stage so far: every round starts from it; a solve
+        # whose design is not better (all limits held on every sample, lower peak)
+        # is rejected and the trust radius halved (a trust-region method on the
+        # sampled problem). Measured on the co-design: without it, later rounds
+        # started from designs that broke samples the last solve had not seen, and
+        # the solves drifted instead of converging
+        best = _Point(w, _sampled_peak(blocks, y_full), _limits_hold(stage_problem, space, blocks, y_full, w, o.tol))
+        best_sigma = sigma
+        radius = TRUST_RADIUS
         for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
             t_round = time.perf_counter()
             runs0 = evaluator.runs
-            w_start = w
-            sigma_start = evaluator.peak(w_start) if sigma is None else sigma  # w_start is the cached point
+            w_start, sigma = best.w, best_sigma
+            sigma_start = best.peak if sigma is None else sigma
             # the first solve of a stage starts feasible on its rows: hard limits first.
             # A later one starts on samples the last solve broke: elastic limits first
             # (measured: hard limits drifted there in the co-design; elastic ones stalled
@@ -482,50 +496,65 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             total_iterations = 0
             for elastic in order:
                 w_try, sigma_try, stats, slack_try = _solve_rows(
-                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=elastic
+                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=elastic, radius=radius
                 )
                 total_iterations += int(stats["iter_count"])
                 if str(stats["return_status"]) in IPOPT_SUCCESS:
                     break
-            w, sigma_new, slack_left = w_try, sigma_try, slack_try
-            stats = {**stats, "iter_count": total_iterations}
+            w_new, sigma_new, slack_left = w_try, sigma_try, slack_try
             status = str(stats["return_status"])
             ipopt_ok = status in IPOPT_SUCCESS
             limits_met = slack_left <= ELASTIC_TOLERANCE
             if ipopt_ok and not limits_met:
                 status = "Limits_Not_Met"  # IPOPT converged, but only by breaking a limit
-            y_full, _ = evaluator.evaluate(w)
+            y_full, _ = evaluator.evaluate(w_new)
             missed = violated_rows(blocks, y_full, sigma_new, o.tol)
             # a solve that ended on its trust box but no longer lowers the peak has only
             # moved along a flat direction: it does not need another round
-            boxed = _on_trust_box(space, w_start, w) and (sigma_start - sigma_new) > 1e-4 * sigma_new
+            boxed = _on_trust_box(space, w_start, w_new, radius) and (sigma_start - sigma_new) > 1e-4 * sigma_new
+            success = ipopt_ok and limits_met and not missed.any() and not boxed
+            trial = _Point(
+                w_new, _sampled_peak(blocks, y_full), _limits_hold(stage_problem, space, blocks, y_full, w_new, o.tol)
+            )
+            accepted = success or trial.better_than(best)
             history.append(
                 StageRecord(
                     smoothing_factor=factor,
                     status=status,
-                    success=ipopt_ok and limits_met and not missed.any() and not boxed,
-                    iterations=int(stats["iter_count"]),
+                    success=success,
+                    iterations=total_iterations,
                     objective_g=sigma_new,
-                    design=list(map(float, w * space.scales)),
+                    design=list(map(float, w_new * space.scales)),
                     wall_time_s=time.perf_counter() - t_round,
                     simulations=evaluator.runs - runs0,
                     failed_simulations=evaluator.failures,
                     exchange_round=round_,
                     rows=int(active.sum()),
+                    trust_radius=radius,
+                    accepted=accepted,
                 )
             )
-            sigma = sigma_new
-            if history[-1].success or not ipopt_ok:
+            broken = _widen(missed, blocks)
+            if accepted:
+                best = trial
+                best_sigma = sigma_new if success else trial.peak
+            if success:
                 break
-            if not limits_met and not boxed and not missed.any():
+            if not best.feasible and not limits_met and not boxed and not missed.any():
                 break  # a limit broken at a point IPOPT could not leave: the limits cannot be met here
-            # a sample outside the active rows broke its limit at the solution, or the
-            # solve ended on its trust box: add the broken samples (and the rows the
-            # rules now pick) and solve again from here
-            active = select_rows(blocks, y_full, active | _widen(missed, blocks), sigma)
+            if not accepted:
+                radius *= 0.5
+                if radius < MIN_TRUST_RADIUS:
+                    history[-1].status = f"Trust_Region_Collapsed ({history[-1].status})"
+                    break
+                y_full, _ = evaluator.evaluate(best.w)
+            # the samples the solve broke (and the rows the rules now pick at the
+            # design the next solve starts from) join the active set
+            active = select_rows(blocks, y_full, active | broken, best_sigma)
         else:
             if not history[-1].success:
                 history[-1].status = f"Exchange_Rounds_Exhausted ({history[-1].status})"
+        w, sigma = best.w, (best_sigma if best_sigma is not None else best.peak)
         if not history[-1].success:
             break
     if sigma is None:
@@ -563,16 +592,60 @@ schedule). A solve that ends on this box is followed by another from there.
 """
 
 
-def _trust_box(space: DesignSpace, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return np.maximum(space.lower, w - TRUST_RADIUS), np.minimum(space.upper, w + TRUST_RADIUS)
+MIN_TRUST_RADIUS = TRUST_RADIUS / 64
+"""Below this trust radius (six rejected solves in a row) the stage stops, not converged."""
 
 
-def _on_trust_box(space: DesignSpace, w_start: np.ndarray, w: np.ndarray) -> bool:
+def _trust_box(space: DesignSpace, w: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    return np.maximum(space.lower, w - radius), np.minimum(space.upper, w + radius)
+
+
+def _on_trust_box(space: DesignSpace, w_start: np.ndarray, w: np.ndarray, radius: float) -> bool:
     """Whether ``w`` ended on the trust box around ``w_start`` where the box is inside the bounds."""
-    lo, hi = _trust_box(space, w_start)
-    tight_lo = (lo > space.lower) & (w <= lo + 1e-3 * TRUST_RADIUS)
-    tight_hi = (hi < space.upper) & (w >= hi - 1e-3 * TRUST_RADIUS)
+    lo, hi = _trust_box(space, w_start, radius)
+    tight_lo = (lo > space.lower) & (w <= lo + 1e-3 * radius)
+    tight_hi = (hi < space.upper) & (w >= hi - 1e-3 * radius)
     return bool(np.any(tight_lo | tight_hi))
+
+
+@dataclass(frozen=True)
+class _Point:
+    """A design with its sampled peak (g) and whether every sample of every limit holds there."""
+
+    w: np.ndarray
+    peak: float
+    feasible: bool
+
+    def better_than(self, other: _Point) -> bool:
+        """Feasible beats infeasible; among feasible designs, the lower sampled peak."""
+        if not np.isfinite(self.peak):
+            return False
+        if self.feasible != other.feasible:
+            return self.feasible
+        return self.feasible and self.peak < other.peak * (1 - 1e-9)
+
+
+def _sampled_peak(blocks: list[tuple[str, int, int, float, float]], y: np.ndarray) -> float:
+    """The largest |a_G| / g over every sample of the minimised windows (NaN where IDAS failed)."""
+    values = [np.max(np.abs(y[sl])) for name, sl, _, _ in _blocks_slices(blocks) if name == "objective" and y[sl].size]
+    return float(max(values)) if values else 0.0
+
+
+def _limits_hold(
+    problem: Problem,
+    space: DesignSpace,
+    blocks: list[tuple[str, int, int, float, float]],
+    y: np.ndarray,
+    w: np.ndarray,
+    tol: float,
+) -> bool:
+    """Whether every sample of every limit (all rows, not only the active ones) and the winch rows hold at ``w``."""
+    if not np.all(np.isfinite(y)):
+        return False
+    broken = violated_rows(blocks, y, np.inf, tol)
+    rows, lo, hi = _linear_payout_rows(problem, space, w)
+    values = np.array([float(r) for r in rows])
+    return not broken.any() and bool(np.all(values >= np.array(lo) - 1e-9) and np.all(values <= np.array(hi) + 1e-9))
 
 
 NEIGHBOURS = 3
@@ -682,6 +755,7 @@ def _solve_rows(
     sigma: float | None,
     *,
     elastic: bool,
+    radius: float = TRUST_RADIUS,
 ) -> tuple[np.ndarray, float, dict[str, Any], float]:
     """One IPOPT solve on the ``active`` samples, with hard or elastic limits (:data:`ELASTIC_WEIGHT`).
 
@@ -743,7 +817,7 @@ def _solve_rows(
     solver = ca.nlpsol("design", "ipopt", nlp, opts)
     peak0 = evaluator.peak(w)
     s0 = min(max(peak0, sigma or 0.0), o.accel_limit / GRAVITY * (1 - 1e-3))
-    lo, hi = _trust_box(space, w)
+    lo, hi = _trust_box(space, w, radius)
     n_s = len(slacks)
     try:
         sol = solver(

@@ -302,6 +302,12 @@ class Optimize:
     abstol: float = spec("-", "IDAS absolute tolerance inside the optimisation", "positive", 1e-10)
     tol: float = spec("-", "IPOPT tolerance", "positive", 1e-6)
     max_iterations: int = spec("-", "IPOPT iteration limit per continuation stage", "integer>=1", 200)
+    jit: bool = spec(
+        "-",
+        "compile the sensitivity DAE with the system C compiler (about 1 s, then each run about 2.4x faster)",
+        None,
+        True,
+    )
 
 
 @dataclass(frozen=True)

@@ -46,7 +46,16 @@ import numpy as np
 
 from .errors import SolverError
 from .model import ModelStructure, build_model
-from .simulate import BufferedFunction, _idas_options, _idas_status, output_grid
+from .simulate import (
+    BufferedFunction,
+    _idas_options,
+    _idas_status,
+    _working_directory,
+    jit_directory,
+    jit_options,
+    output_grid,
+    pointwise_map,
+)
 
 SENSITIVITY_OUTPUTS = (
     "a_G",
@@ -254,6 +263,7 @@ def _integrator(
     abstol: float,
     max_num_steps: int,
     method: str,
+    jit: bool,
 ) -> BufferedFunction:
     grid = output_grid(duration, interval)
     nw = directions.size
@@ -269,7 +279,14 @@ def _integrator(
         dae = _block_diagonal_dae(build_model(structure).dae, _system(structure, directions).E, nw)
     else:
         dae = _system(structure, directions).dae
-    return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
+    if not (jit and method == "reduced"):
+        return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
+    # compiled: the method that runs (the fallbacks rarely do, not worth their
+    # compile time). Measured, 7 payout directions: 0.28 -> 0.12 s a run, 1.2 s
+    # to compile with -O1 (-O3 compiles longer for no gain)
+    opts.update(jit_options(("-O1",)))
+    with _working_directory(jit_directory()):
+        return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
 
 
 @functools.lru_cache(maxsize=16)
@@ -313,15 +330,13 @@ def _casadi_forward(
 
 
 @functools.lru_cache(maxsize=16)
-def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_points: int) -> BufferedFunction:
-    fn = _system(structure, directions).algebraic_sensitivity
-    return BufferedFunction(fn.map("algebraic_sensitivity_map", "serial", n_points, [3], []))
+def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> BufferedFunction:
+    return BufferedFunction(pointwise_map(_system(structure, directions).algebraic_sensitivity, n_points, jit))
 
 
 @functools.lru_cache(maxsize=16)
-def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int) -> BufferedFunction:
-    fn = _system(structure, directions).outputs
-    return BufferedFunction(fn.map("sensitivity_outputs_map", "serial", n_points, [3], []))
+def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> BufferedFunction:
+    return BufferedFunction(pointwise_map(_system(structure, directions).outputs, n_points, jit))
 
 
 def simulate_sensitivities(
@@ -334,6 +349,7 @@ def simulate_sensitivities(
     reltol: float,
     abstol: float,
     max_num_steps: int = 100000,
+    jit: bool = False,
 ) -> SensitivityRun:
     """One landing with the derivatives of :data:`SENSITIVITY_OUTPUTS` with respect to the design.
 
@@ -349,6 +365,12 @@ def simulate_sensitivities(
         Simulated time and output spacing, s.
     reltol, abstol : float
         IDAS tolerances.
+    max_num_steps : int
+        IDAS step limit per output interval.
+    jit : bool
+        Compile the reduced sensitivity DAE and the output maps with the
+        system C compiler (about 1 s once per structure and design space,
+        then each run about 2.4x faster).
 
     Notes
     -----
@@ -396,7 +418,7 @@ def simulate_sensitivities(
                 steps = -1  # not reported by the Jacobian path
             else:
                 integrator = _integrator(
-                    structure, directions, duration, interval, reltol, abstol, max_num_steps, method
+                    structure, directions, duration, interval, reltol, abstol, max_num_steps, method, jit
                 )
                 z_start = z0[:nz] if method == "reduced" else z0
                 with _stderr_silenced(k < len(order) - 1):  # SUNDIALS prints a failure it then returns
@@ -404,7 +426,7 @@ def simulate_sensitivities(
                 x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
                 z = np.hstack([z_start[:, None], zf.reshape(-1, z_start.size).T])
                 if method == "reduced":
-                    sz = _mapped_algebraic(structure, directions, t.size)(t=t, x=x, z=z, p=p)[0]
+                    sz = _mapped_algebraic(structure, directions, t.size, jit)(t=t, x=x, z=z, p=p)[0]
                     z = np.vstack([z, sz.reshape(t.size, nz * nw).T])
                 steps = int(integrator.stats()["nsteps"])
         except RuntimeError as err:
@@ -418,7 +440,7 @@ def simulate_sensitivities(
         raise SolverError(
             f"IDAS (with sensitivities) failed by every method {SENSITIVITY_METHODS}: {last}", _idas_status(str(last))
         ) from last
-    out = _mapped_outputs(structure, directions, t.size)(t=t, x=x, z=z, p=p)
+    out = _mapped_outputs(structure, directions, t.size, jit)(t=t, x=x, z=z, p=p)
     values, jacobians = {}, {}
     for k, (name, r) in enumerate(zip(SENSITIVITY_OUTPUTS, system.output_sizes, strict=True)):
         values[name] = out[2 * k].reshape(t.size, r).T.copy()

@@ -188,19 +188,22 @@ def _output_function(structure: ModelStructure, names: tuple[str, ...]) -> ca.Fu
 
 @functools.lru_cache(maxsize=32)
 def _buffered_outputs(structure: ModelStructure, n_points: int, names: tuple[str, ...], jit: bool) -> BufferedFunction:
-    fn = _output_function(structure, names)
-    # the parameter vector is shared by all points: not repeated in the map
-    mapped = fn.map("landing_outputs_map", "serial", n_points, [3], [])
-    if jit:
-        # compiled as a whole, the loop over the points included: a compiled
-        # point function called from casadi's map pays casadi's per-call
-        # overhead at every point (measured on a 60 s landing's 12,001 points:
-        # 4.8 ms that way, 1.8 ms this way; one compilation per grid size)
-        ins = [ca.MX.sym(name, mapped.sparsity_in(i)) for i, name in enumerate(mapped.name_in())]
-        mapped = ca.Function(
-            "landing_outputs_map", ins, mapped.call(ins), mapped.name_in(), mapped.name_out(), jit_options(("-O3",))
-        )
-    return BufferedFunction(mapped)
+    return BufferedFunction(pointwise_map(_output_function(structure, names), n_points, jit))
+
+
+def pointwise_map(fn: ca.Function, n_points: int, jit: bool) -> ca.Function:
+    """``fn(t, x, z, p)`` on ``n_points`` points at once, ``p`` shared (not repeated); compiled if ``jit``.
+
+    Compiled as a whole, the loop over the points included: a compiled point
+    function called from casadi's map pays casadi's per-call overhead at every
+    point (measured on a 60 s landing's 12,001 points: 4.8 ms that way, 1.8 ms
+    this way). One compilation per grid size.
+    """
+    mapped = fn.map(f"{fn.name()}_map", "serial", n_points, [3], [])
+    if not jit:
+        return mapped
+    ins = [ca.MX.sym(name, mapped.sparsity_in(i)) for i, name in enumerate(mapped.name_in())]
+    return ca.Function(mapped.name(), ins, mapped.call(ins), mapped.name_in(), mapped.name_out(), jit_options(("-O3",)))
 
 
 @functools.lru_cache(maxsize=16)

@@ -212,7 +212,9 @@ def test_cli_reports_non_convergence_and_exits_nonzero(tmp_path):
     assert code == 3
     data = json.loads(out.read_text())
     assert data["converged"] is False
-    assert data["solver"]["status"] == "Maximum_Iterations_Exceeded"
+    # each round's IPOPT stops after one iteration; the rounds run out before a solve converges
+    assert "Maximum_Iterations_Exceeded" in data["solver"]["status"]
+    assert not any(h["success"] for h in data["solver"]["history"])
 
 
 def test_bad_optimize_input_is_rejected_before_running(tmp_path, capsys):
@@ -247,3 +249,32 @@ def test_shipped_optimize_problems_load():
             assert np.all(space.lower <= space.initial) and np.all(space.initial <= space.upper)
     robust = load_problem(PROBLEMS / "robust_phase.toml")
     assert robust.optimize.scenario_phases == 6 and robust.optimize.heave_feedback
+
+
+def test_trust_region_accepts_only_better_designs():
+    from isolator_opt.optimize import _Point
+
+    w = np.zeros(2)
+    feasible_low, feasible_high = _Point(w, 0.12, True), _Point(w, 0.13, True)
+    broken_low = _Point(w, 0.05, False)
+    assert feasible_low.better_than(feasible_high) and not feasible_high.better_than(feasible_low)
+    # a design that breaks a limit never replaces one that holds them all, however low its peak
+    assert not broken_low.better_than(feasible_high) and feasible_high.better_than(broken_low)
+    assert not feasible_low.better_than(feasible_low)  # no progress, no acceptance
+    assert not _Point(w, float("nan"), True).better_than(broken_low)  # IDAS failed there
+
+
+@pytest.mark.slow
+def test_codesign_converges_and_beats_the_constant_release():
+    """K, C and the payout schedule together (about 25 s): the trust-region rounds converge."""
+    problem = load_problem(PROBLEMS / "codesign.toml")
+    study = run_design_study(problem, hybrid=False)
+    assert study.converged, study.best.solve.status
+    assert study.constraints_ok
+    data = study.to_json_dict()
+    assert data["objective_m_per_s2"] < 0.85 * data["baseline_objective_m_per_s2"]
+    history = data["solver"]["history"]
+    # every accepted round after the first lowered the peak or restored the limits; a rejected one halved the radius
+    for before, after in zip(history, history[1:]):
+        if not before["accepted"] and after["smoothing_factor"] == before["smoothing_factor"]:
+            assert after["trust_radius"] == pytest.approx(0.5 * before["trust_radius"])
