@@ -480,7 +480,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         # sampled problem). Measured on the co-design: without it, later rounds
         # started from designs that broke samples the last solve had not seen, and
         # the solves drifted instead of converging
-        best = _Point(w, _sampled_peak(blocks, y_full), _limits_hold(stage_problem, space, blocks, y_full, w, o.tol))
+        best = _Point(w, _sampled_peak(blocks, y_full), _violation(stage_problem, space, blocks, y_full, w, o.tol))
         best_sigma = sigma
         radius = TRUST_RADIUS
         for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
@@ -514,7 +514,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             boxed = _on_trust_box(space, w_start, w_new, radius) and (sigma_start - sigma_new) > 1e-4 * sigma_new
             success = ipopt_ok and limits_met and not missed.any() and not boxed
             trial = _Point(
-                w_new, _sampled_peak(blocks, y_full), _limits_hold(stage_problem, space, blocks, y_full, w_new, o.tol)
+                w_new, _sampled_peak(blocks, y_full), _violation(stage_problem, space, blocks, y_full, w_new, o.tol)
             )
             accepted = success or trial.better_than(best)
             history.append(
@@ -538,6 +538,11 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             if accepted:
                 best = trial
                 best_sigma = sigma_new if success else trial.peak
+                if boxed:
+                    # a good step that the box stopped: let the next one go further
+                    # (measured on the robust payout: at a fixed 0.025, each of nine
+                    # rounds lowered the peak by only 6 %)
+                    radius = min(2.0 * radius, TRUST_RADIUS)
             if success:
                 break
             if not best.feasible and not limits_met and not boxed and not missed.any():
@@ -610,19 +615,25 @@ def _on_trust_box(space: DesignSpace, w_start: np.ndarray, w: np.ndarray, radius
 
 @dataclass(frozen=True)
 class _Point:
-    """A design with its sampled peak (g) and whether every sample of every limit holds there."""
+    """A design with its sampled peak (g) and its largest limit violation (scaled units, 0: all limits hold)."""
 
     w: np.ndarray
     peak: float
-    feasible: bool
+    violation: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.violation == 0.0
 
     def better_than(self, other: _Point) -> bool:
-        """Feasible beats infeasible; among feasible designs, the lower sampled peak."""
-        if not np.isfinite(self.peak):
+        """Feasible beats infeasible; then the lower peak (both feasible) or the smaller violation (neither)."""
+        if not (np.isfinite(self.peak) and np.isfinite(self.violation)):
             return False
         if self.feasible != other.feasible:
             return self.feasible
-        return self.feasible and self.peak < other.peak * (1 - 1e-9)
+        if not self.feasible:
+            return self.violation < other.violation * (1 - 1e-9)
+        return self.peak < other.peak * (1 - 1e-9)
 
 
 def _sampled_peak(blocks: list[tuple[str, int, int, float, float]], y: np.ndarray) -> float:
@@ -631,21 +642,35 @@ def _sampled_peak(blocks: list[tuple[str, int, int, float, float]], y: np.ndarra
     return float(max(values)) if values else 0.0
 
 
-def _limits_hold(
+def _violation(
     problem: Problem,
     space: DesignSpace,
     blocks: list[tuple[str, int, int, float, float]],
     y: np.ndarray,
     w: np.ndarray,
     tol: float,
-) -> bool:
-    """Whether every sample of every limit (all rows, not only the active ones) and the winch rows hold at ``w``."""
+) -> float:
+    """The largest violation of any limit at ``w`` (every sample, not only the active ones; the winch rows too).
+
+    In the limits' scaled units; 0 where every limit holds within the tolerance
+    of :func:`violated_rows`, ``inf`` where IDAS failed.
+    """
     if not np.all(np.isfinite(y)):
-        return False
-    broken = violated_rows(blocks, y, np.inf, tol)
-    rows, lo, hi = _linear_payout_rows(problem, space, w)
-    values = np.array([float(r) for r in rows])
-    return not broken.any() and bool(np.all(values >= np.array(lo) - 1e-9) and np.all(values <= np.array(hi) + 1e-9))
+        return float("inf")
+    worst = 0.0
+    slack = max(tol, 1e-6)
+    for name, sl, lo, hi in _blocks_slices(blocks):
+        seg = y[sl]
+        if name == "objective" or seg.size == 0:
+            continue
+        over = np.maximum(lo - seg, seg - hi)
+        worst = max(worst, float(np.max(over)) if np.any(over > slack) else 0.0)
+    rows, lo_rows, hi_rows = _linear_payout_rows(problem, space, w)
+    for r, lo, hi in zip(rows, lo_rows, hi_rows, strict=True):
+        over = max(lo - float(r), float(r) - hi)
+        if over > 1e-9:
+            worst = max(worst, over)
+    return worst
 
 
 NEIGHBOURS = 3

@@ -255,13 +255,16 @@ def test_trust_region_accepts_only_better_designs():
     from isolator_opt.optimize import _Point
 
     w = np.zeros(2)
-    feasible_low, feasible_high = _Point(w, 0.12, True), _Point(w, 0.13, True)
-    broken_low = _Point(w, 0.05, False)
+    feasible_low, feasible_high = _Point(w, 0.12, 0.0), _Point(w, 0.13, 0.0)
+    broken_low, broken_more = _Point(w, 0.05, 0.2), _Point(w, 0.04, 0.3)
     assert feasible_low.better_than(feasible_high) and not feasible_high.better_than(feasible_low)
     # a design that breaks a limit never replaces one that holds them all, however low its peak
     assert not broken_low.better_than(feasible_high) and feasible_high.better_than(broken_low)
+    # between two that break limits, the smaller violation wins (the way to feasibility)
+    assert broken_low.better_than(broken_more) and not broken_more.better_than(broken_low)
     assert not feasible_low.better_than(feasible_low)  # no progress, no acceptance
-    assert not _Point(w, float("nan"), True).better_than(broken_low)  # IDAS failed there
+    assert not _Point(w, float("nan"), 0.0).better_than(broken_low)  # IDAS failed there
+    assert not _Point(w, 0.1, float("inf")).better_than(broken_more)
 
 
 @pytest.mark.slow
