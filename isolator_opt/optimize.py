@@ -243,13 +243,7 @@ class LandingEvaluator:
     def peak(self, w: np.ndarray) -> float:
         """Largest |a_G| / g over the minimised windows of all scenarios (the NLP's objective at ``w``)."""
         y, _ = self.evaluate(w)
-        vals = []
-        offset = 0
-        for name, _, n, _, _ in self.blocks():
-            if name == "objective" and n:
-                vals.append(np.max(np.abs(y[offset : offset + n])))
-            offset += n
-        return float(max(vals)) if vals else 0.0
+        return _sampled_peak(self.blocks(), y)
 
 
 class _Constraints(ca.Callback):

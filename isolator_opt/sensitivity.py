@@ -50,8 +50,7 @@ from .simulate import (
     BufferedFunction,
     _idas_options,
     _idas_status,
-    _working_directory,
-    jit_directory,
+    idas_integrator,
     jit_options,
     output_grid,
     pointwise_map,
@@ -279,14 +278,12 @@ def _integrator(
         dae = _block_diagonal_dae(build_model(structure).dae, _system(structure, directions).E, nw)
     else:
         dae = _system(structure, directions).dae
-    if not (jit and method == "reduced"):
-        return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
-    # compiled: the method that runs (the fallbacks rarely do, not worth their
-    # compile time). Measured, 7 payout directions: 0.28 -> 0.12 s a run, 1.2 s
-    # to compile with -O1 (-O3 compiles longer for no gain)
-    opts.update(jit_options(("-O1",)))
-    with _working_directory(jit_directory()):
-        return BufferedFunction(ca.integrator("landing_sensitivity", "idas", dae, 0.0, grid[1:], opts))
+    if jit and method == "reduced":
+        # compiled: the method that runs (the fallbacks rarely do, not worth their
+        # compile time). Measured, 7 payout directions: 0.28 -> 0.12 s a run, 1.2 s
+        # to compile with -O1 (-O3 compiles longer for no gain)
+        opts.update(jit_options(("-O1",)))
+    return BufferedFunction(idas_integrator("landing_sensitivity", dae, grid, opts))
 
 
 @functools.lru_cache(maxsize=16)
@@ -311,7 +308,7 @@ def _casadi_forward(
     opts = _idas_options(reltol, abstol, max_num_steps, False)
     opts.pop("abstolv")
     opts.update({"ad_weight": 0, "ad_weight_sp": 0})  # forward mode (adjoints fail on this DAE, CASADI-NOTES)
-    F = ca.integrator("landing_casadi_forward", "idas", model.dae, 0.0, grid[1:], opts)
+    F = idas_integrator("landing_casadi_forward", model.dae, grid, opts)
     nx, nz, nw = model.dae["x"].numel(), model.dae["z"].numel(), directions.size
     n_p = model.dae["p"].numel()
     E = _system(structure, directions).E

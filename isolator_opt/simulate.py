@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import SolverError
 from .model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
-from .parameters import Problem
+from .parameters import Problem, Solver
 from .results import CONTACT_FRACTION, LandingResult, compute_metrics
 
 
@@ -44,11 +44,19 @@ def _integrator(
 ) -> ca.Function:
     model = build_model(structure)
     grid = output_grid(duration, output_interval)
-    opts = _idas_options(reltol, abstol, max_num_steps, jit)
-    if not jit:
-        return ca.integrator("landing", "idas", model.dae, 0.0, grid[1:], opts)
+    return idas_integrator("landing", model.dae, grid, _idas_options(reltol, abstol, max_num_steps, jit))
+
+
+def idas_integrator(name: str, dae: dict[str, Any], grid: np.ndarray, opts: dict[str, Any]) -> ca.Function:
+    """casadi's IDAS from ``grid[0]`` with outputs at ``grid[1:]``; built inside :func:`jit_directory` if it compiles.
+
+    (``opts`` with ``jit`` set: casadi 3.8 leaves a copy of the C source in the
+    working directory, see :func:`_working_directory`.)
+    """
+    if not opts.get("jit"):
+        return ca.integrator(name, "idas", dae, float(grid[0]), grid[1:], opts)
     with _working_directory(jit_directory()):
-        return ca.integrator("landing", "idas", model.dae, 0.0, grid[1:], opts)
+        return ca.integrator(name, "idas", dae, float(grid[0]), grid[1:], opts)
 
 
 _JIT_DIRECTORIES: dict[int, str] = {}
@@ -229,11 +237,9 @@ def _window_integrator(
         "alg": ca.substitute(dae["alg"], dae["t"], dae["t"] + start),
     }
     grid = output_grid(window, interval)
-    opts = _idas_options(reltol, abstol, max_num_steps, jit)
-    if not jit:
-        return BufferedFunction(ca.integrator("landing_window", "idas", shifted, 0.0, grid[1:], opts))
-    with _working_directory(jit_directory()):
-        return BufferedFunction(ca.integrator("landing_window", "idas", shifted, 0.0, grid[1:], opts))
+    return BufferedFunction(
+        idas_integrator("landing_window", shifted, grid, _idas_options(reltol, abstol, max_num_steps, jit))
+    )
 
 
 def _integrator_key(problem: Problem) -> tuple[Any, ...]:
@@ -463,7 +469,7 @@ def _segment_integrator(problem: Problem, structure: ModelStructure, length: flo
     )
 
 
-def _jit_for(solver: Any, factor: float) -> bool:
+def _jit_for(solver: Solver, factor: float) -> bool:
     """Whether to compile an integrator of the retry path ``factor`` x tighter.
 
     The tighter ones integrate a second or less, in a few landings of a
@@ -509,16 +515,13 @@ def _run_partial(
 
 
 def _run(integrator: BufferedFunction, x0: np.ndarray, z0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One IDAS run; states and algebraic variables as (N, n) arrays."""
-    try:
-        xf, zf = integrator(x0=x0, z0=z0, p=p)[:2]
-    except RuntimeError as err:
-        raise SolverError(f"IDAS failed: {err}", _idas_status(str(err))) from err
-    x = xf.reshape(-1, x0.size)  # column-major n x N nonzeros = rows of N x n
-    z = zf.reshape(-1, z0.size)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
-        raise SolverError("IDAS returned non-finite states", "NAN_STATE")
-    return x.copy(), z.copy()
+    """One IDAS run that must reach its last output point; states and algebraic variables as (N, n) arrays."""
+    n = integrator.res[0].size // x0.size
+    x, z = np.empty((n, x0.size)), np.empty((n, z0.size))
+    _, failure = _run_partial(integrator, x0, z0, p, x, z)
+    if failure is not None:
+        raise failure
+    return x, z
 
 
 def refinement_starts(problem: Problem, t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[float]:
