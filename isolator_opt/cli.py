@@ -12,10 +12,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .config.parameters import GRAVITY, M_PER_MIN, Problem
+from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
-from .parameters import GRAVITY, M_PER_MIN, Problem
-from .problem import describe_keys, load_problem
-from .results import ISOLATORS, LandingResult
+from .solvers.results import ISOLATORS, LandingResult
 
 EXIT_BAD_INPUT = 2
 EXIT_SOLVER_FAILED = 3
@@ -104,11 +104,11 @@ def _load(args: argparse.Namespace) -> Problem:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     problem = _load(args)
     if args.method == "hybrid":
-        from .hybrid import simulate_hybrid
+        from .solvers.hybrid import simulate_hybrid
 
         result = simulate_hybrid(problem, baumgarte_scale=args.baumgarte_scale)
     else:
-        from .simulate import simulate
+        from .solvers.simulate import simulate
 
         result = simulate(problem)
     print(summary(result, str(args.problem)))
@@ -127,7 +127,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_fig5(args: argparse.Namespace) -> int:
-    from .reproduce import fig5_cases
+    from .paper.reproduce import fig5_cases
 
     base = _load(args)
     cases = fig5_cases(base, with_hybrid=False)
@@ -174,11 +174,11 @@ def _cmd_fig5(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import format_benchmark, format_sweep_benchmark, run_benchmark, run_sweep_benchmark
+    from .bench.simulation import format_benchmark, format_sweep_benchmark, run_benchmark, run_sweep_benchmark
 
     problem = _load(args)
     if args.optimize:
-        from .bench_optimize import format_optimize_benchmark, run_optimize_benchmark
+        from .bench.optimization import format_optimize_benchmark, run_optimize_benchmark
 
         opt_report = run_optimize_benchmark(problem)
         print(format_optimize_benchmark(opt_report))
@@ -199,7 +199,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_converge(args: argparse.Namespace) -> int:
-    from .convergence import format_study, smoothing_study
+    from .studies.convergence import format_study, smoothing_study
 
     problem = _load(args)
     factors = [float(f) for f in args.factors.split(",")]
@@ -215,7 +215,7 @@ def _positive(text: str) -> float:
 
 
 def _cmd_release_velocity(args: argparse.Namespace) -> int:
-    from .release_velocity import format_release_velocity, release_velocity_report
+    from .paper.release_velocity import format_release_velocity, release_velocity_report
 
     problem = _load(args)
     report = release_velocity_report(
@@ -234,7 +234,7 @@ def _cmd_release_velocity(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from .calibration import CALIBRATION_VARIANTS, calibrate_rope, format_calibration
+    from .paper.calibration import CALIBRATION_VARIANTS, calibrate_rope, format_calibration
 
     problem = _load(args)
     variants = CALIBRATION_VARIANTS if args.variant == "all" else (args.variant,)
@@ -252,7 +252,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from .calibration import format_sensitivity, sensitivity_table
+    from .paper.calibration import format_sensitivity, sensitivity_table
 
     print(format_sensitivity(sensitivity_table(_load(args), quick=args.quick)))
     return 0
@@ -263,7 +263,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from . import comparison as cmp
+    from .paper import comparison as cmp
+    from .paper.reproduce import ReproduceSettings, reproduce
     from .plots import (
         plot_damping_sweep,
         plot_landing,
@@ -271,7 +272,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         plot_sea_state_sweep,
         save_figure,
     )
-    from .reproduce import ReproduceSettings, reproduce
 
     problem = _load(args)
     if args.quick:
@@ -432,7 +432,7 @@ def _design_text(design: dict) -> str:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from .design_study import run_design_study
+    from .design.study import run_design_study
 
     problem = _load(args)
     study = run_design_study(

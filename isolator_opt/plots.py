@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .parameters import GRAVITY  # noqa: E402
-from .results import ISOLATORS, LandingResult  # noqa: E402
+from .config.parameters import GRAVITY  # noqa: E402
+from .solvers.results import ISOLATORS, LandingResult  # noqa: E402
 
 
 def _mark_landings(ax, result: LandingResult, color: str) -> None:

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from isolator_opt.parameters import Problem
-from isolator_opt.problem import load_problem
+from isolator_opt.config.parameters import Problem
+from isolator_opt.config.problem_files import load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -8,10 +8,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from isolator_opt import bench
-from isolator_opt.model import ALGEBRAIC_NAMES, STATE_NAMES, ModelStructure, build_model
-from isolator_opt.parameters import Problem
-from isolator_opt.simulate import simulate
+from isolator_opt.bench import simulation as bench
+from isolator_opt.config.parameters import Problem
+from isolator_opt.physics.model import ALGEBRAIC_NAMES, STATE_NAMES, ModelStructure, build_model
+from isolator_opt.solvers.simulate import simulate
 
 # 15 s: both plungers land (about 11.5 s and 12 s in the paper case), so the
 # landing peak and the landing times are part of the comparison

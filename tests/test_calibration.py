@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from isolator_opt import calibration
-from isolator_opt.calibration import (
+from isolator_opt.paper import calibration
+from isolator_opt.paper.calibration import (
     CALIBRATION_VARIANTS,
     DEFAULT_BOUNDS,
     PLAUSIBLE_TOLERANCE,
@@ -17,8 +17,8 @@ from isolator_opt.calibration import (
     format_sensitivity,
     sensitivity_table,
 )
-from isolator_opt.closed_form import SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
-from isolator_opt.release_velocity import release_velocity_report
+from isolator_opt.paper.closed_form import SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
+from isolator_opt.paper.release_velocity import release_velocity_report
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -198,7 +198,7 @@ def test_sensitivity_quick_rows(quick_rows):
 
 
 def test_sensitivity_nominal_is_a_direct_simulate(paper, quick_rows):
-    from isolator_opt.simulate import simulate
+    from isolator_opt.solvers.simulate import simulate
 
     nominal = {r["metric"]: r["value_nominal"] for r in quick_rows}
     for stiffness, law in ((2e6, "linear"), (2e5, "quadratic")):

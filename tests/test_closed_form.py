@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from isolator_opt.closed_form import (
+from isolator_opt.paper.closed_form import (
     STANDARD_GRAVITY,
     SuspendedSystem,
     exact_max_release_velocity,

@@ -10,7 +10,7 @@ import pytest
 
 import isolator_opt
 
-MODULES = [m.name for m in pkgutil.iter_modules(isolator_opt.__path__)]
+MODULES = [m.name.removeprefix("isolator_opt.") for m in pkgutil.walk_packages(isolator_opt.__path__, "isolator_opt.")]
 
 
 @pytest.mark.parametrize("name", MODULES)

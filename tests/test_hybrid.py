@@ -16,9 +16,9 @@ import json
 import numpy as np
 import pytest
 
-from isolator_opt.hybrid import CONSTRAINT_NAMES, simulate_hybrid
-from isolator_opt.parameters import GRAVITY, Problem
-from isolator_opt.simulate import METRIC_OUTPUTS, simulate
+from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.solvers.hybrid import CONSTRAINT_NAMES, simulate_hybrid
+from isolator_opt.solvers.simulate import METRIC_OUTPUTS, simulate
 
 
 def _first_touchdown_peak(result) -> float:

@@ -26,15 +26,15 @@ import numpy as np
 import pytest
 
 from isolator_opt.cli import main
-from isolator_opt.design import design_space, prepare
-from isolator_opt.design_study import run_design_study, tight, verify
+from isolator_opt.config.problem_files import load_problem
+from isolator_opt.design.optimizer import LandingEvaluator
+from isolator_opt.design.space import design_space, prepare
+from isolator_opt.design.study import run_design_study, tight, verify
+from isolator_opt.design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
 from isolator_opt.errors import ProblemError
-from isolator_opt.model import ModelStructure, build_model
-from isolator_opt.optimize import LandingEvaluator
-from isolator_opt.problem import load_problem
-from isolator_opt.sensitivity import Directions, simulate_sensitivities
-from isolator_opt.simulate import _idas_options, output_grid, simulate
-from isolator_opt.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
+from isolator_opt.physics.model import ModelStructure, build_model
+from isolator_opt.solvers.sensitivity import Directions, simulate_sensitivities
+from isolator_opt.solvers.simulate import _idas_options, output_grid, simulate
 
 from .conftest import ROOT
 
@@ -135,7 +135,7 @@ def sizing_linear():
 
 
 def test_row_selection_keeps_peaks_and_near_limit_samples():
-    from isolator_opt.optimize import NEIGHBOURS, select_rows, violated_rows
+    from isolator_opt.design.optimizer import NEIGHBOURS, select_rows, violated_rows
 
     n = 30
     a = np.zeros(n)
@@ -252,7 +252,7 @@ def test_shipped_optimize_problems_load():
 
 
 def test_trust_region_accepts_only_better_designs():
-    from isolator_opt.optimize import _Point
+    from isolator_opt.design.optimizer import _Point
 
     w = np.zeros(2)
     feasible_low, feasible_high = _Point(w, 0.12, 0.0), _Point(w, 0.13, 0.0)

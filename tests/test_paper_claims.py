@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isolator_opt import comparison as cmp
-from isolator_opt.parameters import GRAVITY, Problem
-from isolator_opt.reproduce import ReproduceSettings, reproduce
+from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.paper import comparison as cmp
+from isolator_opt.paper.reproduce import ReproduceSettings, reproduce
 
 
 def test_claim_functions_can_say_both() -> None:

@@ -10,11 +10,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from isolator_opt.closed_form import SuspendedSystem, suspended_response
-from isolator_opt.convergence import format_study, smoothing_study
-from isolator_opt.model import ModelStructure, build_model
-from isolator_opt.parameters import GRAVITY, Problem
-from isolator_opt.simulate import simulate
+from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.paper.closed_form import SuspendedSystem, suspended_response
+from isolator_opt.physics.model import ModelStructure, build_model
+from isolator_opt.solvers.simulate import simulate
+from isolator_opt.studies.convergence import format_study, smoothing_study
 
 
 def suspended_problem(paper: Problem, phase: float = 0.0) -> Problem:

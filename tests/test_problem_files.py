@@ -9,9 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from isolator_opt.errors import ProblemError, SolverError
-from isolator_opt.parameters import M_PER_MIN, Problem
-from isolator_opt.problem import (
+from isolator_opt.config.parameters import M_PER_MIN, Problem
+from isolator_opt.config.problem_files import (
     UNIT_ALIASES,
     describe_keys,
     load_problem,
@@ -19,6 +18,7 @@ from isolator_opt.problem import (
     problem_from_dict,
     problem_to_toml,
 )
+from isolator_opt.errors import ProblemError, SolverError
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "problems" / "paper.toml"

@@ -9,12 +9,12 @@ import time
 import numpy as np
 import pytest
 
-from isolator_opt.closed_form import (
+from isolator_opt.paper.closed_form import (
     STANDARD_GRAVITY,
     exact_max_release_velocity,
     paper_max_release_velocity,
 )
-from isolator_opt.release_velocity import (
+from isolator_opt.paper.release_velocity import (
     DEFAULT_DURATION,
     GRID_VARIANTS,
     eq30_release_velocity,

@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isolator_opt import simulate as sim
-from isolator_opt.model import ModelStructure, build_model
-from isolator_opt.parameters import Problem
-from isolator_opt.simulate import simulate
+from isolator_opt.config.parameters import Problem
+from isolator_opt.physics.model import ModelStructure, build_model
+from isolator_opt.solvers import simulate as sim
+from isolator_opt.solvers.simulate import simulate
 
 
 def test_rows_before_a_failure_are_those_of_a_run_that_does_not_fail(paper: Problem) -> None:

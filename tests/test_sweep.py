@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from isolator_opt.paper_figures import damping_sweep, sea_state_sweep
-from isolator_opt.parameters import Problem
-from isolator_opt.sweep import landing_outcome, metric_grid, run_sweep, sea_grid, sweep_settings
+from isolator_opt.config.parameters import Problem
+from isolator_opt.studies.parametric import damping_sweep, sea_state_sweep
+from isolator_opt.studies.sweep import landing_outcome, metric_grid, run_sweep, sea_grid, sweep_settings
 
 
 def _short(paper: Problem) -> Problem:
@@ -32,7 +32,7 @@ def test_failure_is_recorded_and_the_sweep_goes_on(paper: Problem) -> None:
 
 
 def test_outcome_matches_simulate(paper: Problem) -> None:
-    from isolator_opt.simulate import simulate
+    from isolator_opt.solvers.simulate import simulate
 
     pb = _short(paper)
     assert landing_outcome(pb)["metrics"] == simulate(pb, outputs="metrics").metrics.to_dict()

@@ -62,9 +62,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..config.parameters import GRAVITY, MODEL_VARIANTS, Problem
 from .inputs import HarmonicHeave, PiecewiseLinearPayout
-from .isolator_laws import ISOLATOR_LAWS
-from .parameters import GRAVITY, MODEL_VARIANTS, Problem
+from .laws import ISOLATOR_LAWS
 from .smoothing import (
     fischer_burmeister,
     one_sided_kelvin_voigt,

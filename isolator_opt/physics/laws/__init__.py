@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from .smoothing import smooth_abs_times, smooth_max0
+from ..smoothing import smooth_abs_times, smooth_max0
 
 IsolatorLaw = Callable[[Any, Any, Any, Any, Any, bool], Any]
 

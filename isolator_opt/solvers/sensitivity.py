@@ -44,8 +44,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import SolverError
-from .model import ModelStructure, build_model
+from ..errors import SolverError
+from ..physics.model import ModelStructure, build_model
 from .simulate import (
     BufferedFunction,
     _idas_options,

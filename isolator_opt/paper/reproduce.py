@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from ..config.parameters import GRAVITY, M_PER_MIN, Problem
+from ..solvers.simulate import simulate
+from ..studies.parametric import DampingSweep, SeaStateSweep, damping_sweep, sea_state_sweep
 from . import comparison as cmp
 from .calibration import calibrate_rope
 from .comparison import FIG5_CASES, PAPER_RELEASE_VELOCITY_M_PER_MIN
 from .dae_release import dae_max_release_velocity
-from .paper_figures import DampingSweep, SeaStateSweep, damping_sweep, sea_state_sweep
-from .parameters import GRAVITY, M_PER_MIN, Problem
 from .release_velocity import numerical_check, release_velocity_grid, release_velocity_report
-from .simulate import simulate
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def fig5_cases(problem: Problem, with_hybrid: bool) -> list[dict[str, Any]]:
             "hybrid": None,
         }
         if with_hybrid:
-            from .hybrid import simulate_hybrid
+            from ..solvers.hybrid import simulate_hybrid
 
             entry["hybrid"] = simulate_hybrid(pb)
         cases.append(entry)

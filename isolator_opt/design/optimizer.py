@@ -54,12 +54,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .design import DesignSpace, phase_shifted, scenario_shifts, with_smoothing
-from .errors import SolverError
-from .model import ModelStructure, build_model
-from .parameters import GRAVITY, Problem
-from .results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
-from .sensitivity import SensitivityRun, simulate_sensitivities
+from ..config.parameters import GRAVITY, Problem
+from ..errors import SolverError
+from ..physics.model import ModelStructure, build_model
+from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
+from ..solvers.sensitivity import SensitivityRun, simulate_sensitivities
+from .space import DesignSpace, phase_shifted, scenario_shifts, with_smoothing
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as converged."""

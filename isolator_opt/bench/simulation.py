@@ -33,11 +33,11 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import simulate as _simulate_module
-from .model import LandingModel, ModelStructure, build_model
-from .parameters import Problem
-from .results import compute_metrics
-from .simulate import output_grid, simulate
+from ..config.parameters import Problem
+from ..physics.model import LandingModel, ModelStructure, build_model
+from ..solvers import simulate as _simulate_module
+from ..solvers.results import compute_metrics
+from ..solvers.simulate import output_grid, simulate
 
 TARGET_LANDING_S = 0.020
 """s: one landing (integrator call, default problem) should take less than this."""
@@ -482,7 +482,7 @@ def run_sweep_benchmark(
     cold pool (the workers' model build and JIT compilation included, as in
     a real sweep). Returns plain data; no printing.
     """
-    from .sweep import default_workers, run_sweep, sea_grid, sweep_settings
+    from ..studies.sweep import default_workers, run_sweep, sea_grid, sweep_settings
 
     base = sweep_settings(problem)
     workers = default_workers() if workers is None else workers

@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from .design import design_space, prepare
-from .design_study import tight
-from .optimize import LandingEvaluator, solve_design
-from .parameters import GRAVITY, Problem
-from .simulate import simulate
-from .verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
+from ..config.parameters import GRAVITY, Problem
+from ..design.optimizer import LandingEvaluator, solve_design
+from ..design.space import design_space, prepare
+from ..design.study import tight
+from ..design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
+from ..solvers.simulate import simulate
 
 SIZING_TARGET_S = 60.0
 """Issue 4: isolator sizing for one damping law in under a minute on this machine."""

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ProblemError
-from .parameters import GRAVITY, Problem
-from .sensitivity import Directions
+from ..config.parameters import GRAVITY, Problem
+from ..errors import ProblemError
+from ..solvers.sensitivity import Directions
 
 
 @dataclass(frozen=True)

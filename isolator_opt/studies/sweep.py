@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SolverError
-from .parameters import Problem
-from .simulate import simulate
+from ..config.parameters import Problem
+from ..errors import SolverError
+from ..solvers.simulate import simulate
 
 
 def sweep_settings(problem: Problem) -> Problem:

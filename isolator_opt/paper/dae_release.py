@@ -11,8 +11,8 @@ independent check of the closed form.
 
 from __future__ import annotations
 
-from .parameters import GRAVITY, Problem
-from .simulate import simulate
+from ..config.parameters import GRAVITY, Problem
+from ..solvers.simulate import simulate
 
 
 def suspended_peak(problem: Problem, release_velocity: float, duration: float) -> tuple[float, float]:

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..config.parameters import Problem
 from .closed_form import (
     STANDARD_GRAVITY,
     SuspendedSystem,
@@ -49,7 +50,6 @@ from .closed_form import (
     exact_peak_acceleration,
     paper_max_release_velocity,
 )
-from .parameters import Problem
 
 __all__ = [
     "DEFAULT_DURATION",

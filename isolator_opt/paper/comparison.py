@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .parameters import GRAVITY
+from ..config.parameters import GRAVITY
 
 
 @dataclass(frozen=True)

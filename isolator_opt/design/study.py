@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from .design import DesignSpace, design_space, phase_shifted, prepare, scenario_shifts
-from .errors import SolverError
-from .hybrid import simulate_hybrid
-from .optimize import SolveResult, solve_design
-from .parameters import GRAVITY, Problem
-from .results import LandingResult
-from .simulate import simulate
+from ..config.parameters import GRAVITY, Problem
+from ..errors import SolverError
+from ..solvers.hybrid import simulate_hybrid
+from ..solvers.results import LandingResult
+from ..solvers.simulate import simulate
+from .optimizer import SolveResult, solve_design
+from .space import DesignSpace, design_space, phase_shifted, prepare, scenario_shifts
 from .verification import (
     HYBRID_TOLERANCES,
     SMOOTH_TOLERANCES,

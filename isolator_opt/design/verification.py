@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .parameters import GRAVITY, Problem
-from .results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
+from ..config.parameters import GRAVITY, Problem
+from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import SolverError
-from .model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
-from .parameters import Problem, Solver
+from ..config.parameters import Problem, Solver
+from ..errors import SolverError
+from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
 from .results import CONTACT_FRACTION, LandingResult, compute_metrics
 
 

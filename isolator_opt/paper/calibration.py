@@ -95,9 +95,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..config.parameters import Problem
 from .closed_form import STANDARD_GRAVITY, SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
 from .comparison import FIG5_CASES
-from .parameters import Problem
 from .release_velocity import (
     DEFAULT_DURATION,
     M_PER_MIN,
@@ -787,8 +787,8 @@ _QUICK = ("rope falls n_r", "end-stop stiffness")
 
 
 def _metrics(problem: Problem) -> dict[str, float | None]:
-    from .errors import SolverError
-    from .simulate import simulate
+    from ..errors import SolverError
+    from ..solvers.simulate import simulate
 
     out: dict[str, float | None] = {}
     for stiffness, law, _ in FIG5_CASES:

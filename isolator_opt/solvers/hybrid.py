@@ -138,10 +138,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import Radau
 
-from .errors import SolverError
-from .isolator_laws import ISOLATOR_LAWS
-from .model import OUTPUT_NAMES, ModelStructure, body_equations, body_geometry, build_model, rope_stiffness
-from .parameters import GRAVITY, Problem
+from ..config.parameters import GRAVITY, Problem
+from ..errors import SolverError
+from ..physics.laws import ISOLATOR_LAWS
+from ..physics.model import OUTPUT_NAMES, ModelStructure, body_equations, body_geometry, build_model, rope_stiffness
 from .results import ISOLATORS, LandingResult, compute_metrics
 from .simulate import BufferedFunction, output_grid
 

@@ -37,7 +37,7 @@ from collections.abc import Mapping, Sequence
 from functools import cache
 from typing import Any, NamedTuple
 
-from .errors import ProblemError
+from ..errors import ProblemError
 from .parameters import GRAVITY, M_PER_MIN, Problem, check_value
 
 __all__ = [

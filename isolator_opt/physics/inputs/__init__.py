@@ -19,7 +19,7 @@ from typing import Any
 
 import casadi as ca
 
-from .parameters import Payout, Sea
+from ...config.parameters import Payout, Sea
 
 
 @dataclass(frozen=True)
