@@ -33,8 +33,9 @@ from isolator_opt.design.study import run_design_study, tight, verify
 from isolator_opt.design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
 from isolator_opt.errors import ProblemError
 from isolator_opt.physics.model import ModelStructure, build_model
+from isolator_opt.solvers.casadi_tools import idas_options, output_grid
 from isolator_opt.solvers.sensitivity import Directions, simulate_sensitivities
-from isolator_opt.solvers.simulate import _idas_options, output_grid, simulate
+from isolator_opt.solvers.simulate import simulate
 
 from .conftest import ROOT
 
@@ -44,7 +45,7 @@ PROBLEMS = ROOT / "problems"
 def _plain_outputs(model, p, duration, interval=5e-3):
     """The outputs of a plain IDAS run (no sensitivities) on the grid, t = 0 included."""
     grid = output_grid(duration, interval)
-    integrator = ca.integrator("fd", "idas", model.dae, 0.0, grid[1:], _idas_options(1e-8, 1e-10, 100000, False))
+    integrator = ca.integrator("fd", "idas", model.dae, 0.0, grid[1:], idas_options(1e-8, 1e-10, 100000, False))
     x0, z0 = model.initial_state(p)
     run = integrator(x0=x0, z0=z0, p=p)
     xs = ca.horzcat(x0, run["xf"])

@@ -36,8 +36,9 @@ from scipy.integrate import solve_ivp
 from ..config.parameters import Problem
 from ..physics.model import LandingModel, ModelStructure, build_model
 from ..solvers import simulate as _simulate_module
+from ..solvers.casadi_tools import BufferedFunction, output_grid
 from ..solvers.results import compute_metrics
-from ..solvers.simulate import output_grid, simulate
+from ..solvers.simulate import simulate
 
 TARGET_LANDING_S = 0.020
 """s: one landing (integrator call, default problem) should take less than this."""
@@ -136,7 +137,7 @@ def _idas_timings(
     p = model.parameter_vector(problem)
     x0, z0 = (np.asarray(v).ravel() for v in model.initial_state(p))
     # the zero-copy call that simulate() makes (no CasADi matrix conversion)
-    buffered = _simulate_module.BufferedFunction(integrator)
+    buffered = BufferedFunction(integrator)
     _, first_call = _timed(lambda: buffered(x0=x0, z0=z0, p=p))
     times = []
     for _ in range(repeats):

@@ -142,8 +142,8 @@ from ..config.parameters import GRAVITY, Problem
 from ..errors import SolverError
 from ..physics.laws import ISOLATOR_LAWS
 from ..physics.model import OUTPUT_NAMES, ModelStructure, body_equations, body_geometry, build_model, rope_stiffness
+from .casadi_tools import BufferedFunction, output_grid
 from .results import ISOLATORS, LandingResult, compute_metrics
-from .simulate import BufferedFunction, output_grid
 
 CONSTRAINT_NAMES = (
     "platform_B",

@@ -32,12 +32,8 @@ Nothing here prints or plots.
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
-import sys
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,14 +42,16 @@ import numpy as np
 
 from ..errors import SolverError
 from ..physics.model import ModelStructure, build_model
-from .simulate import (
-    BufferedFunction,
-    _idas_options,
-    _idas_status,
+from .casadi_tools import (
+    CapturedText,
+    captured_c_stderr,
     idas_integrator,
+    idas_options,
+    idas_status,
     jit_options,
     output_grid,
     pointwise_map,
+    thread_buffer,
 )
 
 SENSITIVITY_OUTPUTS = (
@@ -102,6 +100,8 @@ class SensitivityRun:
     wall_time_s: float
     method: str = "augmented"
     """which of :data:`SENSITIVITY_METHODS` succeeded"""
+    solver_messages: tuple[str, ...] = ()
+    """what SUNDIALS wrote to stderr from C during the attempts (captured, not printed)"""
 
 
 @dataclass
@@ -220,8 +220,8 @@ SENSITIVITY_METHODS = ("reduced", "augmented", "augmented_block_diagonal", "casa
 """How the sensitivities are integrated, tried in this order (see :func:`simulate_sensitivities`)."""
 
 
-def _sensitivity_idas_options(reltol: float, abstol: float, max_num_steps: int, nw: int) -> dict[str, Any]:
-    opts = _idas_options(reltol, abstol, max_num_steps, False)
+def _sensitivityidas_options(reltol: float, abstol: float, max_num_steps: int, nw: int) -> dict[str, Any]:
+    opts = idas_options(reltol, abstol, max_num_steps, False)
     base = opts.pop("abstolv")
     nx = len(base) - 2
     # augmented fallbacks: the sensitivity columns are kept out of IDAS's error
@@ -235,23 +235,6 @@ def _sensitivity_idas_options(reltol: float, abstol: float, max_num_steps: int, 
 SENSITIVITY_ABSTOL = 1e3
 
 
-@contextlib.contextmanager
-def _stderr_silenced(active: bool) -> Iterator[None]:
-    """Send file descriptor 2 to /dev/null while ``active`` (SUNDIALS writes from C)."""
-    if not active:
-        yield
-        return
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
-            yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-
-
 @functools.lru_cache(maxsize=16)
 def _integrator(
     structure: ModelStructure,
@@ -263,13 +246,13 @@ def _integrator(
     max_num_steps: int,
     method: str,
     jit: bool,
-) -> BufferedFunction:
+) -> ca.Function:
     grid = output_grid(duration, interval)
     nw = directions.size
-    opts = _sensitivity_idas_options(reltol, abstol, max_num_steps, nw)
+    opts = _sensitivityidas_options(reltol, abstol, max_num_steps, nw)
     if method == "reduced":
         dae = _system(structure, directions).reduced_dae
-        base = _idas_options(reltol, abstol, max_num_steps, False)["abstolv"]
+        base = idas_options(reltol, abstol, max_num_steps, False)["abstolv"]
         nx = len(base) - 2
         # here the sensitivities stay in the error test: out of it, the reduced form's
         # sensitivities drifted after the first touchdown (measured: 1e4 off by 19 s)
@@ -283,7 +266,7 @@ def _integrator(
         # compile time). Measured, 7 payout directions: 0.28 -> 0.12 s a run, 1.2 s
         # to compile with -O1 (-O3 compiles longer for no gain)
         opts.update(jit_options(("-O1",)))
-    return BufferedFunction(idas_integrator("landing_sensitivity", dae, grid, opts))
+    return idas_integrator("landing_sensitivity", dae, grid, opts)
 
 
 @functools.lru_cache(maxsize=16)
@@ -305,7 +288,7 @@ def _casadi_forward(
     """
     model = build_model(structure)
     grid = output_grid(duration, interval)
-    opts = _idas_options(reltol, abstol, max_num_steps, False)
+    opts = idas_options(reltol, abstol, max_num_steps, False)
     opts.pop("abstolv")
     opts.update({"ad_weight": 0, "ad_weight_sp": 0})  # forward mode (adjoints fail on this DAE, CASADI-NOTES)
     F = idas_integrator("landing_casadi_forward", model.dae, grid, opts)
@@ -327,13 +310,13 @@ def _casadi_forward(
 
 
 @functools.lru_cache(maxsize=16)
-def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> BufferedFunction:
-    return BufferedFunction(pointwise_map(_system(structure, directions).algebraic_sensitivity, n_points, jit))
+def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> ca.Function:
+    return pointwise_map(_system(structure, directions).algebraic_sensitivity, n_points, jit)
 
 
 @functools.lru_cache(maxsize=16)
-def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> BufferedFunction:
-    return BufferedFunction(pointwise_map(_system(structure, directions).outputs, n_points, jit))
+def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> ca.Function:
+    return pointwise_map(_system(structure, directions).outputs, n_points, jit)
 
 
 def simulate_sensitivities(
@@ -389,57 +372,82 @@ def simulate_sensitivities(
     system = _system(structure, directions)
     start = time.perf_counter()
     x0, z0 = (np.asarray(v).ravel() for v in system.initial(p))
-    nw = directions.size
-    nx, nz = x0.size // (1 + nw), z0.size // (1 + nw)
     t = output_grid(duration, interval)
-    failures = []
-    x = z = None
-    steps = 0
+    failures: list[RuntimeError] = []
     method = ""
     order = SENSITIVITY_METHODS  # fastest first: a failed attempt costs less than a slower method
-    for k, method in enumerate(order):
+    solver_messages: list[str] = []
+    for method in order:
+        messages = CapturedText()
         try:
-            if method == "casadi_forward":
-                fn = _casadi_forward(structure, directions, duration, interval, reltol, abstol, max_num_steps)
-                S0 = x0[nx:].reshape(nw, nx).T
-                Sz0 = z0[nz:].reshape(nw, nz).T
-                xf, zf, jx, jz = (np.array(v) for v in fn(x0[:nx], z0[:nz], S0, Sz0, p))
-                n = t.size - 1
-                # to the augmented layout: per point [x; vec(S)] with vec column-major (nx x nw)
-                Sx = np.array(jx).reshape(n, nx, nw)
-                Sz = np.array(jz).reshape(n, nz, nw)
-                xa = np.vstack([xf.reshape(n, nx).T, Sx.transpose(2, 1, 0).reshape(nw * nx, n)])
-                za = np.vstack([zf.reshape(n, nz).T, Sz.transpose(2, 1, 0).reshape(nw * nz, n)])
-                x = np.hstack([x0[:, None], xa])
-                z = np.hstack([z0[:, None], za])
-                steps = -1  # not reported by the Jacobian path
-            else:
-                integrator = _integrator(
-                    structure, directions, duration, interval, reltol, abstol, max_num_steps, method, jit
+            with captured_c_stderr() as messages:  # SUNDIALS prints a failure it then returns
+                x, z, steps = _attempt(
+                    method, structure, directions, p, x0, z0, (duration, interval), (reltol, abstol, max_num_steps), jit
                 )
-                z_start = z0[:nz] if method == "reduced" else z0
-                with _stderr_silenced(k < len(order) - 1):  # SUNDIALS prints a failure it then returns
-                    xf, zf = integrator(x0=x0, z0=z_start, p=p)[:2]
-                x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
-                z = np.hstack([z_start[:, None], zf.reshape(-1, z_start.size).T])
-                if method == "reduced":
-                    sz = _mapped_algebraic(structure, directions, t.size, jit)(t=t, x=x, z=z, p=p)[0]
-                    z = np.vstack([z, sz.reshape(t.size, nz * nw).T])
-                steps = int(integrator.stats()["nsteps"])
         except RuntimeError as err:
             failures.append(err)
             continue
+        finally:
+            solver_messages += messages.lines
         if np.all(np.isfinite(x)) and np.all(np.isfinite(z)):
             break
         failures.append(RuntimeError("non-finite states"))
     else:
         last = failures[-1]
+        said = CapturedText(lines=solver_messages).summary()
         raise SolverError(
-            f"IDAS (with sensitivities) failed by every method {SENSITIVITY_METHODS}: {last}", _idas_status(str(last))
+            f"IDAS (with sensitivities) failed by every method {SENSITIVITY_METHODS}: {last}"
+            + (f" (SUNDIALS: {said})" if said else ""),
+            idas_status(str(last)),
         ) from last
-    out = _mapped_outputs(structure, directions, t.size, jit)(t=t, x=x, z=z, p=p)
+    out = thread_buffer(_mapped_outputs(structure, directions, t.size, jit))(t=t, x=x, z=z, p=p)
     values, jacobians = {}, {}
     for k, (name, r) in enumerate(zip(SENSITIVITY_OUTPUTS, system.output_sizes, strict=True)):
         values[name] = out[2 * k].reshape(t.size, r).T.copy()
-        jacobians[name] = out[2 * k + 1].reshape(t.size, r, nw).transpose(1, 0, 2).copy()
-    return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start, method)
+        jacobians[name] = out[2 * k + 1].reshape(t.size, r, directions.size).transpose(1, 0, 2).copy()
+    return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start, method, tuple(solver_messages))
+
+
+def _attempt(
+    method: str,
+    structure: ModelStructure,
+    directions: Directions,
+    p: np.ndarray,
+    x0: np.ndarray,
+    z0: np.ndarray,
+    span: tuple[float, float],
+    tolerances: tuple[float, float, int],
+    jit: bool,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """One sensitivity run by ``method``: states ``[x; vec(S)]`` and ``[z; vec(S_z)]`` per grid point, IDAS steps.
+
+    ``span`` is (duration, output interval), s; ``tolerances`` (reltol, abstol, max_num_steps).
+    """
+    nw = directions.size
+    nx, nz = x0.size // (1 + nw), z0.size // (1 + nw)
+    duration, interval = span
+    reltol, abstol, max_num_steps = tolerances
+    t = output_grid(duration, interval)
+    if method == "casadi_forward":
+        fn = _casadi_forward(structure, directions, duration, interval, reltol, abstol, max_num_steps)
+        S0 = x0[nx:].reshape(nw, nx).T
+        Sz0 = z0[nz:].reshape(nw, nz).T
+        xf, zf, jx, jz = (np.array(v) for v in fn(x0[:nx], z0[:nz], S0, Sz0, p))
+        n = t.size - 1
+        # to the augmented layout: per point [x; vec(S)] with vec column-major (nx x nw)
+        Sx = np.array(jx).reshape(n, nx, nw)
+        Sz = np.array(jz).reshape(n, nz, nw)
+        xa = np.vstack([xf.reshape(n, nx).T, Sx.transpose(2, 1, 0).reshape(nw * nx, n)])
+        za = np.vstack([zf.reshape(n, nz).T, Sz.transpose(2, 1, 0).reshape(nw * nz, n)])
+        return np.hstack([x0[:, None], xa]), np.hstack([z0[:, None], za]), -1  # steps: not reported by this path
+    integrator = thread_buffer(
+        _integrator(structure, directions, duration, interval, reltol, abstol, max_num_steps, method, jit)
+    )
+    z_start = z0[:nz] if method == "reduced" else z0
+    xf, zf = integrator(x0=x0, z0=z_start, p=p)[:2]
+    x = np.hstack([x0[:, None], xf.reshape(-1, x0.size).T])
+    z = np.hstack([z_start[:, None], zf.reshape(-1, z_start.size).T])
+    if method == "reduced":
+        sz = thread_buffer(_mapped_algebraic(structure, directions, t.size, jit))(t=t, x=x, z=z, p=p)[0]
+        z = np.vstack([z, sz.reshape(t.size, nz * nw).T])
+    return x, z, int(integrator.stats()["nsteps"])

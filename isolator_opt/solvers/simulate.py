@@ -1,20 +1,17 @@
 """Integrate the smooth landing DAE with IDAS (through ``casadi.integrator``).
 
-The integrator is built once per (model structure, output grid, tolerances)
-and cached, so a sweep over sea states or designs with the same structure
-only pays for the integration. Nothing here prints or plots.
+The integrator is built once per process for each (model structure, output
+grid, tolerances) and cached, so a sweep over sea states or designs with the
+same structure only pays for the integration; every thread calls it through a
+buffer of its own (:func:`~isolator_opt.solvers.casadi_tools.thread_buffer`).
+Nothing here prints or plots.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
-import os
-import re
-import tempfile
 import time
-from collections.abc import Iterator
 from typing import Any
 
 import casadi as ca
@@ -23,13 +20,16 @@ import numpy as np
 from ..config.parameters import Problem, Solver
 from ..errors import SolverError
 from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
+from .casadi_tools import (
+    BufferedFunction,
+    idas_integrator,
+    idas_options,
+    idas_status,
+    output_grid,
+    pointwise_map,
+    thread_buffer,
+)
 from .results import CONTACT_FRACTION, LandingResult, compute_metrics
-
-
-def output_grid(duration: float, output_interval: float) -> np.ndarray:
-    """Output times from 0 to ``duration`` (inclusive) at ``output_interval`` spacing (s)."""
-    n = max(1, int(round(duration / output_interval)))
-    return np.linspace(0.0, duration, n + 1)
 
 
 @functools.lru_cache(maxsize=16)
@@ -44,128 +44,7 @@ def _integrator(
 ) -> ca.Function:
     model = build_model(structure)
     grid = output_grid(duration, output_interval)
-    return idas_integrator("landing", model.dae, grid, _idas_options(reltol, abstol, max_num_steps, jit))
-
-
-def idas_integrator(name: str, dae: dict[str, Any], grid: np.ndarray, opts: dict[str, Any]) -> ca.Function:
-    """casadi's IDAS from ``grid[0]`` with outputs at ``grid[1:]``; built inside :func:`jit_directory` if it compiles.
-
-    (``opts`` with ``jit`` set: casadi 3.8 leaves a copy of the C source in the
-    working directory, see :func:`_working_directory`.)
-    """
-    if not opts.get("jit"):
-        return ca.integrator(name, "idas", dae, float(grid[0]), grid[1:], opts)
-    with _working_directory(jit_directory()):
-        return ca.integrator(name, "idas", dae, float(grid[0]), grid[1:], opts)
-
-
-_JIT_DIRECTORIES: dict[int, str] = {}
-
-
-def jit_options(flags: tuple[str, ...] = ("-O3",)) -> dict[str, Any]:
-    """CasADi options that compile a Function to C with the system compiler.
-
-    The object files go to a temporary directory of this process (casadi's
-    default is the working directory, where worker processes that exit
-    without cleaning up would leave them).
-    """
-    return {
-        "jit": True,
-        "compiler": "shell",
-        "jit_options": {"flags": list(flags), "verbose": False, "directory": jit_directory() + os.sep},
-    }
-
-
-def jit_directory() -> str:
-    """This process's temporary directory for compiled code."""
-    pid = os.getpid()
-    if pid not in _JIT_DIRECTORIES:
-        _JIT_DIRECTORIES[pid] = tempfile.mkdtemp(prefix="isolator_opt_jit_")
-    return _JIT_DIRECTORIES[pid]
-
-
-@contextlib.contextmanager
-def _working_directory(path: str) -> Iterator[None]:
-    """Build JIT integrators from inside ``path``: casadi 3.8 leaves a copy of their C source in the cwd.
-
-    (Changes the process's working directory for the duration: build
-    integrators from one thread at a time.)
-    """
-    before = os.getcwd()
-    os.chdir(path)
-    try:
-        yield
-    finally:
-        os.chdir(before)
-
-
-def _idas_options(reltol: float, abstol: float, max_num_steps: int, jit: bool) -> dict[str, Any]:
-    # the contact forces are stiff barrier functions of the gaps: keeping them in
-    # IDAS's local error test halves the step size for no gain in the states or
-    # in a_G (measured: 7672 -> 3688 steps, same peak to 1e-4 m/s2)
-    # the plunger gaps are states so that the relative error test resolves a
-    # loaded contact's gap of 1e-8 m; their absolute tolerance is 1e-2 of the
-    # others' (measured: 1 and 0.1 let IDAS fail to converge at small
-    # smoothing, 1e-2 did not and cost no extra steps; the same for the gap
-    # rates tripled the steps)
-    gap_tol = 1e-2 * abstol
-    abstolv = [abstol, abstol, gap_tol, gap_tol, abstol, abstol, abstol, abstol] + [abstol] * len(ALGEBRAIC_NAMES)
-    opts: dict[str, Any] = {
-        "reltol": reltol,
-        "abstol": abstol,
-        "abstolv": abstolv,
-        "max_num_steps": max_num_steps,
-        "suppress_algebraic": True,
-        # SUNDIALS's own warnings off (its error messages still reach stderr from C);
-        # failures reach the caller as SolverError with the IDAS status
-        "disable_internal_warnings": True,
-    }
-    if jit:
-        # compiled DAE residual and Jacobian: about 30 % faster per landing, 0.2-1 s to compile
-        opts.update(jit_options())
-    return opts
-
-
-class BufferedFunction:
-    """Zero-copy evaluation of a CasADi Function on preallocated NumPy arrays.
-
-    Converting large NumPy arrays to and from CasADi matrices costs about
-    60 ns per number in casadi 3.8 (0.2 s for one landing's outputs on a
-    0.5 ms grid); :meth:`casadi.Function.buffer` writes straight into NumPy
-    memory instead. Inputs and outputs are the Function's column-major
-    nonzeros. One instance is not thread-safe: give each worker its own.
-    """
-
-    def __init__(self, function: ca.Function) -> None:
-        self.function = function
-        self._buffer, self._trigger = function.buffer()
-        self.args = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self.res = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        for i, arg in enumerate(self.args):
-            self._buffer.set_arg(i, memoryview(arg))
-        for j, res in enumerate(self.res):
-            self._buffer.set_res(j, memoryview(res))
-
-    def __call__(self, **inputs: Any) -> list[np.ndarray]:
-        """Evaluate with named inputs, each an array of the input's shape (others keep their values).
-
-        Returns the outputs' column-major nonzeros as flat arrays, which the
-        next call overwrites.
-        """
-        names = self.function.name_in()
-        for name, value in inputs.items():
-            self.args[names.index(name)][:] = np.ravel(value, order="F")
-        self._trigger()
-        return self.res
-
-    def stats(self) -> dict[str, Any]:
-        """The Function's statistics after the last evaluation."""
-        return self._buffer.stats()
-
-
-@functools.lru_cache(maxsize=16)
-def _buffered_integrator(*key: Any) -> BufferedFunction:
-    return BufferedFunction(_integrator(*key))
+    return idas_integrator("landing", model.dae, grid, idas_options(reltol, abstol, max_num_steps, jit))
 
 
 METRIC_OUTPUTS = (
@@ -195,23 +74,8 @@ def _output_function(structure: ModelStructure, names: tuple[str, ...]) -> ca.Fu
 
 
 @functools.lru_cache(maxsize=32)
-def _buffered_outputs(structure: ModelStructure, n_points: int, names: tuple[str, ...], jit: bool) -> BufferedFunction:
-    return BufferedFunction(pointwise_map(_output_function(structure, names), n_points, jit))
-
-
-def pointwise_map(fn: ca.Function, n_points: int, jit: bool) -> ca.Function:
-    """``fn(t, x, z, p)`` on ``n_points`` points at once, ``p`` shared (not repeated); compiled if ``jit``.
-
-    Compiled as a whole, the loop over the points included: a compiled point
-    function called from casadi's map pays casadi's per-call overhead at every
-    point (measured on a 60 s landing's 12,001 points: 4.8 ms that way, 1.8 ms
-    this way). One compilation per grid size.
-    """
-    mapped = fn.map(f"{fn.name()}_map", "serial", n_points, [3], [])
-    if not jit:
-        return mapped
-    ins = [ca.MX.sym(name, mapped.sparsity_in(i)) for i, name in enumerate(mapped.name_in())]
-    return ca.Function(mapped.name(), ins, mapped.call(ins), mapped.name_in(), mapped.name_out(), jit_options(("-O3",)))
+def _mapped_outputs(structure: ModelStructure, n_points: int, names: tuple[str, ...], jit: bool) -> ca.Function:
+    return pointwise_map(_output_function(structure, names), n_points, jit)
 
 
 @functools.lru_cache(maxsize=16)
@@ -223,7 +87,7 @@ def _window_integrator(
     abstol: float,
     max_num_steps: int,
     jit: bool,
-) -> BufferedFunction:
+) -> ca.Function:
     """IDAS on a short window starting at a time given as the last parameter."""
     model = build_model(structure)
     dae = model.dae
@@ -237,9 +101,7 @@ def _window_integrator(
         "alg": ca.substitute(dae["alg"], dae["t"], dae["t"] + start),
     }
     grid = output_grid(window, interval)
-    return BufferedFunction(
-        idas_integrator("landing_window", shifted, grid, _idas_options(reltol, abstol, max_num_steps, jit))
-    )
+    return idas_integrator("landing_window", shifted, grid, idas_options(reltol, abstol, max_num_steps, jit))
 
 
 def _integrator_key(problem: Problem) -> tuple[Any, ...]:
@@ -261,14 +123,8 @@ def integrator_for(problem: Problem) -> ca.Function:
 
 
 def integrator_for_buffered(problem: Problem) -> BufferedFunction:
-    """:func:`integrator_for`, wrapped for zero-copy calls (cached: one per structure, grid and tolerances)."""
-    return _buffered_integrator(*_integrator_key(problem))
-
-
-def _idas_status(message: str) -> str:
-    """The IDAS flag (e.g. ``IDA_CONV_FAIL``) in a CasADi error message, else ``"IDAS_FAILED"``."""
-    found = re.findall(r"IDA_[A-Z_]+", message)
-    return found[-1] if found else "IDAS_FAILED"
+    """:func:`integrator_for`, wrapped for zero-copy calls (this thread's buffer of the cached integrator)."""
+    return thread_buffer(integrator_for(problem))
 
 
 def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
@@ -464,8 +320,16 @@ def _integrate(
 def _segment_integrator(problem: Problem, structure: ModelStructure, length: float, factor: float) -> BufferedFunction:
     """IDAS over ``length`` s on the output grid from a given start, tolerances ``factor`` x tighter."""
     s = problem.solver
-    return _window_integrator(
-        structure, length, s.output_interval, s.reltol / factor, s.abstol / factor, s.max_num_steps, _jit_for(s, factor)
+    return thread_buffer(
+        _window_integrator(
+            structure,
+            length,
+            s.output_interval,
+            s.reltol / factor,
+            s.abstol / factor,
+            s.max_num_steps,
+            _jit_for(s, factor),
+        )
     )
 
 
@@ -501,7 +365,7 @@ def _run_partial(
     try:
         integrator(x0=x0, z0=z0, p=p)
     except RuntimeError as err:
-        failure = SolverError(f"IDAS failed: {err}", _idas_status(str(err)))
+        failure = SolverError(f"IDAS failed: {err}", idas_status(str(err)))
     x = integrator.res[0].reshape(-1, x0.size)  # column-major n x N nonzeros = rows of N x n
     z = integrator.res[1].reshape(-1, z0.size)
     finite = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(z), axis=1)
@@ -612,14 +476,16 @@ def _refine(
             if k_start < 0 or t[k_start] < earliest:
                 break
             for factor in factors:
-                integ = _window_integrator(
-                    structure,
-                    window,
-                    s.refine_interval,
-                    s.reltol / factor,
-                    s.abstol / factor,
-                    s.max_num_steps,
-                    _jit_for(s, factor),
+                integ = thread_buffer(
+                    _window_integrator(
+                        structure,
+                        window,
+                        s.refine_interval,
+                        s.reltol / factor,
+                        s.abstol / factor,
+                        s.max_num_steps,
+                        _jit_for(s, factor),
+                    )
                 )
                 try:
                     result = _run(integ, x[k_start], z[k_start], np.append(p, float(t[k_start])))
@@ -673,7 +539,7 @@ def evaluate_outputs(
     output function (once per structure and subset).
     """
     n = t.size
-    fn = _buffered_outputs(structure, n, tuple(names), jit)
+    fn = thread_buffer(_mapped_outputs(structure, n, tuple(names), jit))
     values = fn(t=t, x=x.T, z=z.T, p=p)  # 8 x N column-major = the rows of x
     out = {}
     for j, name in enumerate(names):
