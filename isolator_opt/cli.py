@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .config.parameters import GRAVITY, M_PER_MIN, Problem
+from .config import GRAVITY, Problem
 from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
 from .solvers.results import ISOLATORS, LandingResult
@@ -31,14 +31,7 @@ def summary(result: LandingResult, source: str = "") -> str:
     pb, m = result.problem, result.metrics
     iso, sea, pay = pb.isolator, pb.sea, pb.payout
     limit = 0.5 * GRAVITY
-    if sea.kind == "sinusoid":
-        sea_text = f"heave {sea.amplitude:g} m at {sea.frequency:g} Hz, phase {sea.phase:g} rad"
-    else:
-        sea_text = f"sea: {sea.kind}"
-    if pay.kind == "constant":
-        pay_text = f"release {pay.release_velocity / M_PER_MIN:.2f} m/min"
-    else:
-        pay_text = f"payout schedule ({len(pay.times)} nodes)"
+    sea_text, pay_text = sea.describe(), pay.describe()
     lines = [
         f"{source or 'problem'}: {pb.model.variant} model, {iso.damping_law} damping, "
         f"K {iso.stiffness:.3g} N/m, C {iso.damping:.3g}, {pay_text}, {sea_text}",
@@ -409,7 +402,8 @@ def optimize_summary(study, source: str = "") -> str:
     for w in d["worst_case"]:
         lines.append(
             f"worst case over {len(w['phases_rad'])} phases, {w['label']}: {_num(w['worst_objective_m_per_s2'])} m/s2 "
-            f"at phase {w['worst_phase_rad']:.2f} rad; constraints hold at {100 * w['fraction_ok']:.0f} % of phases"
+            f"at phase {_num(w['worst_phase_rad'], '.2f')} rad; constraints hold at {100 * w['fraction_ok']:.0f} %"
+            " of phases"
         )
     lines.append(f"wall time {d['wall_time_s']:.1f} s")
     return "\n".join(lines)

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .config.parameters import GRAVITY  # noqa: E402
+from .config import GRAVITY  # noqa: E402
 from .solvers.results import ISOLATORS, LandingResult  # noqa: E402
 
 

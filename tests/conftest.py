@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from isolator_opt.config.parameters import Problem
+from isolator_opt.config import Problem
 from isolator_opt.config.problem_files import load_problem
 
 ROOT = Path(__file__).resolve().parent.parent

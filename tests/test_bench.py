@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from isolator_opt.bench import simulation as bench
-from isolator_opt.config.parameters import Problem
+from isolator_opt.config import Problem
 from isolator_opt.physics.model import ALGEBRAIC_NAMES, STATE_NAMES, ModelStructure, build_model
 from isolator_opt.solvers.simulate import simulate
 

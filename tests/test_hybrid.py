@@ -16,7 +16,7 @@ import json
 import numpy as np
 import pytest
 
-from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.config import GRAVITY, Problem
 from isolator_opt.solvers.hybrid import CONSTRAINT_NAMES, simulate_hybrid
 from isolator_opt.solvers.simulate import METRIC_OUTPUTS, simulate
 

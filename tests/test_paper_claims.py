@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.config import GRAVITY, Problem
 from isolator_opt.paper import comparison as cmp
 from isolator_opt.paper.reproduce import ReproduceSettings, reproduce
 

@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from isolator_opt.config.parameters import GRAVITY, Problem
+from isolator_opt.config import GRAVITY, Problem
 from isolator_opt.paper.closed_form import SuspendedSystem, suspended_response
 from isolator_opt.physics.model import ModelStructure, build_model
 from isolator_opt.solvers.simulate import simulate

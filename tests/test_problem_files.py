@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from isolator_opt.config.parameters import M_PER_MIN, Problem
+from isolator_opt.config import KIND_SECTIONS, M_PER_MIN, Problem
 from isolator_opt.config.problem_files import (
     UNIT_ALIASES,
     describe_keys,
@@ -37,12 +37,23 @@ def load_error(tmp_path: Path, text: str, overrides: tuple[str, ...] = ()) -> Pr
     return info.value
 
 
-def all_dotted_fields() -> set[str]:
-    return {
-        f"{s.name}.{f.name}"
-        for s in dataclasses.fields(Problem)
-        for f in dataclasses.fields(getattr(Problem(), s.name))
-    }
+def keys_of(problem: Problem) -> set[str]:
+    """Every key the problem's sections take (those chosen by kind: ``kind`` and that kind's fields)."""
+    keys = set()
+    for s in dataclasses.fields(Problem):
+        section = getattr(problem, s.name)
+        keys |= {f"{s.name}.{f.name}" for f in dataclasses.fields(section)}
+        if s.name in KIND_SECTIONS:
+            keys.add(f"{s.name}.kind")
+    return keys
+
+
+def every_key() -> set[str]:
+    """Every key of every section, of every kind of the sections chosen by kind."""
+    keys = keys_of(Problem())
+    for name, (kinds, _) in KIND_SECTIONS.items():
+        keys |= {f"{name}.{f.name}" for cls in kinds.values() for f in dataclasses.fields(cls)}
+    return keys
 
 
 # --------------------------------------------------------------------------- good input
@@ -89,9 +100,9 @@ def test_empty_list_for_unused_kind_is_fine(tmp_path):
 def test_round_trip_defaults(tmp_path):
     text = problem_to_toml(Problem())
     assert load_problem(write(tmp_path, text)) == Problem()
-    # the defaults' file sets every key explicitly
+    # the defaults' file sets every key of the default kinds explicitly
     raw = tomllib.loads(text)
-    assert {f"{s}.{k}" for s, t in raw.items() for k in t} == all_dotted_fields()
+    assert {f"{s}.{k}" for s, t in raw.items() for k in t} == keys_of(Problem())
 
 
 def test_round_trip_other_kinds(tmp_path):
@@ -335,7 +346,7 @@ def test_override_switching_kind_drops_the_files_kind_keys(tmp_path):
     p = load_problem(path, ["payout.kind=schedule", "payout.times=[0, 10]", "payout.velocities_m_per_min=[0, 6]"])
     assert p.payout.kind == "schedule"
     assert p.payout.velocities == pytest.approx((0.0, 0.1))
-    assert p.payout.release_velocity == Problem().payout.release_velocity
+    assert not hasattr(p.payout, "release_velocity")  # the file's constant-kind entries were dropped
     # but an override the final kind does not use is still an error
     with pytest.raises(ProblemError) as info:
         load_problem(path, ["payout.ramp_time=2", "payout.kind=schedule", "payout.times=[0]", "payout.velocities=[0]"])
@@ -409,7 +420,7 @@ def test_describe_keys_lists_every_key():
     text = describe_keys()
     keys = {line.split()[0] for line in text.splitlines()[2:]}
     aliases = {f"{s}.{a}" for s, table in UNIT_ALIASES.items() for a in table}
-    assert keys == all_dotted_fields() | aliases
+    assert keys == every_key() | aliases
     assert "isolator.stiffness" in text and "N/m" in text and "spring stiffness" in text
 
 
@@ -434,5 +445,5 @@ def test_paper_problem_file_sets_every_key():
             alias = UNIT_ALIASES.get(section, {}).get(key)
             given.add(f"{section}.{alias.field if alias else key}")
     # [optimize] is what the optimisation problem files (extends = "paper.toml") add
-    expected = {k for k in all_dotted_fields() if not k.startswith("optimize.")}
+    expected = {k for k in keys_of(problem) if not k.startswith("optimize.")}
     assert given == expected, f"not set explicitly: {sorted(expected - given)}"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isolator_opt.config.parameters import Problem
+from isolator_opt.config import Problem
 from isolator_opt.physics.model import ModelStructure, build_model
 from isolator_opt.solvers import simulate as sim
 from isolator_opt.solvers.simulate import simulate

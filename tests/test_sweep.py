@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from isolator_opt.config.parameters import Problem
+from isolator_opt.config import Problem
 from isolator_opt.studies.parametric import damping_sweep, sea_state_sweep
 from isolator_opt.studies.sweep import landing_outcome, metric_grid, run_sweep, sea_grid, sweep_settings
 

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..design.optimizer import LandingEvaluator, solve_design
 from ..design.space import design_space, prepare
 from ..design.study import tight

@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..config.parameters import Problem
+from ..config import Problem
 from ..physics.model import LandingModel, ModelStructure, build_model
 from ..solvers import simulate as _simulate_module
 from ..solvers.casadi_tools import BufferedFunction, output_grid

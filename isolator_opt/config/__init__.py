@@ -1,1 +1,48 @@
-"""config."""
+"""Problems: typed, validated sections (SI units) and the TOML problem files they come from.
+
+- :mod:`.fields`: the field spec (unit, meaning, check) every section field carries;
+- :mod:`.units`: gravity and the non-SI units keys may name;
+- :mod:`.sections`: equipment, isolator, rope, platform, smoothing, solver, model, optimize;
+- :mod:`.problem`: :class:`Problem`, the whole problem (``sea`` and ``payout`` chosen by kind
+  from :mod:`isolator_opt.physics.inputs`);
+- :mod:`.problem_files`: reading (``extends``, ``--set``), validating and writing problem files;
+- :mod:`.shipped`: the problem files that come with the package, found by name.
+"""
+
+from .problem import KIND_SECTIONS, Problem
+from .problem_files import describe_keys, load_problem, parse_override, problem_from_dict, problem_to_toml
+from .sections import (
+    MODEL_VARIANTS,
+    OPTIMIZE_KINDS,
+    Equipment,
+    Isolator,
+    Model,
+    Optimize,
+    Platform,
+    Rope,
+    Smoothing,
+    Solver,
+)
+from .units import GRAVITY, M_PER_MIN
+
+__all__ = [
+    "GRAVITY",
+    "KIND_SECTIONS",
+    "MODEL_VARIANTS",
+    "M_PER_MIN",
+    "OPTIMIZE_KINDS",
+    "Equipment",
+    "Isolator",
+    "Model",
+    "Optimize",
+    "Platform",
+    "Problem",
+    "Rope",
+    "Smoothing",
+    "Solver",
+    "describe_keys",
+    "load_problem",
+    "parse_override",
+    "problem_from_dict",
+    "problem_to_toml",
+]

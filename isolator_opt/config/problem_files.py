@@ -1,8 +1,8 @@
-"""Problem files: read, validate and write a :class:`~isolator_opt.parameters.Problem`.
+"""Problem files: read, validate and write a :class:`~isolator_opt.config.problem.Problem`.
 
 A problem file is TOML with one table per section of
-:class:`~isolator_opt.parameters.Problem` and the same key names as the fields
-of the section dataclasses, all in SI units::
+:class:`~isolator_opt.config.problem.Problem` and the same key names as the
+fields of the section dataclasses, all in SI units::
 
     [isolator]
     stiffness = 2e6
@@ -15,15 +15,20 @@ The only non-SI keys accepted are those that carry their unit in their name
 (:data:`UNIT_ALIASES`, e.g. ``release_velocity_m_per_min``); giving such a key
 and its SI key together is an error.
 
+The sections of :data:`~isolator_opt.config.problem.KIND_SECTIONS` (``sea``,
+``payout``) are chosen by their ``kind`` key: the kind's class (from the
+input registries) decides which keys the section takes.
+
 Everything is validated before a :class:`Problem` is returned: unknown
 sections and keys (with the nearest valid name suggested), value types (from
 the dataclass annotations), the per-field checks in the field metadata (see
-:func:`isolator_opt.parameters.check_value`), and the cross-field rules
-(consistent ``sea`` harmonics lists, a ``payout`` schedule starting at 0,
-``solver.output_interval < solver.duration``, and no key set that the chosen
-``kind`` does not use). Every failure is a
-:class:`~isolator_opt.errors.ProblemError` naming the source (file, ``--set``
-or ``<dict>``), the dotted key and what is allowed.
+:func:`isolator_opt.config.fields.check_value`), no key set that the chosen
+``kind`` does not use, and each section's own rules between its fields (its
+``validate``: consistent ``sea`` harmonics lists, a ``payout`` schedule
+starting at 0, ``solver.output_interval < solver.duration``, the damping
+law's parameters). Every failure is a :class:`~isolator_opt.errors.ProblemError`
+naming the source (file, ``--set`` or ``<dict>``), the dotted key and what is
+allowed.
 """
 
 from __future__ import annotations
@@ -38,10 +43,11 @@ from functools import cache
 from typing import Any, NamedTuple
 
 from ..errors import ProblemError
-from .parameters import GRAVITY, M_PER_MIN, Problem, check_value
+from .fields import NumberTable, RangeTable, check_value, choices, field_hints
+from .problem import KIND_SECTIONS, Problem
+from .units import GRAVITY, M_PER_MIN
 
 __all__ = [
-    "KIND_FIELDS",
     "UNIT_ALIASES",
     "UnitAlias",
     "describe_keys",
@@ -86,56 +92,76 @@ UNIT_ALIASES: dict[str, dict[str, UnitAlias]] = {
 }
 """Non-SI keys accepted per section: alias key -> (SI field, factor, unit)."""
 
-KIND_FIELDS: dict[str, dict[str, tuple[str, ...]]] = {
-    "sea": {
-        "sinusoid": ("amplitude", "frequency", "phase"),
-        "harmonics": ("amplitudes", "frequencies", "phases"),
-        "calm": (),
-    },
-    "payout": {
-        "constant": ("release_velocity", "ramp_time"),
-        "schedule": ("times", "velocities"),
-    },
-}
-"""Per section with a ``kind``: the kind-specific fields each kind uses.
-
-A field listed under some kind may be set only when ``kind`` is one that
-lists it (an empty list ``[]`` is always accepted, it states "none"). Fields
-not listed anywhere (such as ``kind``) are always allowed.
-"""
 
 
 # --------------------------------------------------------------------------- tables
 
 
 @cache
-def _section_classes() -> dict[str, type]:
-    hints = typing.get_type_hints(Problem)
-    return {f.name: hints[f.name] for f in dataclasses.fields(Problem)}
+def _section_names() -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(Problem))
 
 
 @cache
+def _defaults() -> Problem:
+    return Problem()
+
+
+def _kinds(section: str) -> Mapping[str, type] | None:
+    """The registry of kinds of ``section``, or None for a section with one class."""
+    entry = KIND_SECTIONS.get(section)
+    return entry[0] if entry else None
+
+
+def _default_kind(section: str) -> str:
+    return type(getattr(_defaults(), section)).kind
+
+
+def _section_class(section: str, kind: str | None = None) -> type:
+    """The dataclass of ``section`` (with ``kind``: that kind's; default: the default kind's)."""
+    kinds = _kinds(section)
+    if kinds is None:
+        return field_hints(Problem)[section]
+    return kinds[kind or _default_kind(section)]
+
+
+def _class_fields(cls: type) -> dict[str, dataclasses.Field]:
+    return {f.name: f for f in dataclasses.fields(cls)}
+
+
+def _classes(section: str) -> list[type]:
+    """Every class the section can have (one, or one per kind in registry order)."""
+    kinds = _kinds(section)
+    return [_section_class(section)] if kinds is None else list(kinds.values())
+
+
 def _fields(section: str) -> dict[str, dataclasses.Field]:
-    return {f.name: f for f in dataclasses.fields(_section_classes()[section])}
+    """Every field of the section, of any kind (the first kind that has a name defines it)."""
+    out: dict[str, dataclasses.Field] = {}
+    for cls in _classes(section):
+        for name, f in _class_fields(cls).items():
+            out.setdefault(name, f)
+    return out
 
 
-@cache
-def _hints(section: str) -> dict[str, Any]:
-    return typing.get_type_hints(_section_classes()[section])
+def _owner(section: str, field: str, kind: str | None) -> type:
+    """The class whose annotation and check apply to ``field``: the kind's own if it has it, else the first."""
+    cls = _section_class(section, kind)
+    if field in _class_fields(cls):
+        return cls
+    return next(c for c in _classes(section) if field in _class_fields(c))
 
 
-@cache
-def _defaults(section: str) -> Any:
-    return _section_classes()[section]()
-
-
-def _keys(section: str) -> list[str]:
-    """Every key accepted in ``section``: the fields, then the unit aliases."""
-    return [*_fields(section), *UNIT_ALIASES.get(section, {})]
+def _keys(section: str, kind: str | None = None) -> list[str]:
+    """The keys ``section`` accepts (with ``kind``: with that kind): ``kind``, the fields, the unit aliases."""
+    fields = _fields(section) if kind is None else _class_fields(_section_class(section, kind))
+    head = ["kind"] if _kinds(section) is not None else []
+    aliases = [a for a, alias in UNIT_ALIASES.get(section, {}).items() if alias.field in fields]
+    return [*head, *fields, *aliases]
 
 
 def _field_of(section: str, key: str) -> tuple[str, float] | None:
-    """(SI field, factor) that ``key`` sets in ``section``, or None if unknown."""
+    """(SI field, factor) that ``key`` sets in ``section`` (under any kind), or None if unknown."""
     if key in _fields(section):
         return key, 1.0
     alias = UNIT_ALIASES.get(section, {}).get(key)
@@ -143,22 +169,12 @@ def _field_of(section: str, key: str) -> tuple[str, float] | None:
 
 
 def _kind_users(section: str, field: str) -> list[str]:
-    return [kind for kind, used in KIND_FIELDS.get(section, {}).items() if field in used]
-
-
-def _is_kind_specific(section: str, field: str) -> bool:
-    return bool(_kind_users(section, field))
-
-
-def _keys_for_kind(section: str, kind: str) -> list[str]:
-    """The keys of ``section`` that may be set with ``kind``."""
-    used = KIND_FIELDS[section][kind]
-    keys = []
-    for key in _keys(section):
-        field = _field_of(section, key)[0]  # type: ignore[index]
-        if field in used or not _is_kind_specific(section, field):
-            keys.append(key)
-    return keys
+    """The kinds of ``section`` that have ``field``, if not all do (else [])."""
+    kinds = _kinds(section)
+    if kinds is None:
+        return []
+    users = [kind for kind, cls in kinds.items() if field in _class_fields(cls)]
+    return users if len(users) < len(kinds) else []
 
 
 # --------------------------------------------------------------------------- checks
@@ -173,9 +189,9 @@ def _unknown(source: str, dotted: str, word: str, candidates: Sequence[str], wha
 def _resolve(source: str, section: str, key: str) -> tuple[str, float]:
     """(SI field, factor) for ``section.key``; ProblemError if the key is unknown."""
     found = _field_of(section, key)
-    if found is None:
+    if found is None and not (key == "kind" and _kinds(section) is not None):
         raise _unknown(source, f"{section}.{key}", key, _keys(section), "key")
-    return found
+    return found or ("kind", 1.0)
 
 
 def _is_number(value: Any) -> bool:
@@ -223,25 +239,51 @@ def _coerce(source: str, dotted: str, hint: Any, value: Any) -> Any:
         expected = "a list of strings"
         if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
             return tuple(value)
+    elif hint == NumberTable:
+        expected = "a table of numbers, e.g. { name = 0.3 }"
+        if isinstance(value, Mapping) and all(_is_number(v) for v in value.values()):
+            return tuple((str(k), float(v)) for k, v in value.items())
+    elif hint == RangeTable:
+        expected = "a table of [low, high] pairs, e.g. { linear = [1e4, 2e7] }"
+        if isinstance(value, Mapping) and all(
+            isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) for x in v) for v in value.values()
+        ):
+            return tuple((str(k), float(v[0]), float(v[1])) for k, v in value.items())
     else:  # pragma: no cover - a field type the loader does not know yet
         raise TypeError(f"{dotted}: unsupported field annotation {hint!r}")
     raise ProblemError(source, dotted, f"expected {expected}, got {value!r} ({type(value).__name__})", expected)
 
 
-def _check_entry(source: str, section: str, key: str, raw: Any) -> tuple[str, Any]:
+def _check_entry(source: str, section: str, key: str, raw: Any, kind: str | None = None) -> tuple[str, Any]:
     """Resolve, type-convert, unit-convert and value-check one ``section.key = raw``.
 
-    Returns the SI field name and its SI value.
+    ``kind`` is the section's kind, whose class types the field (a field of
+    another kind is typed by that kind's class). Returns the SI field name and
+    its SI value.
     """
     dotted = f"{section}.{key}"
     field, factor = _resolve(source, section, key)
-    value = _coerce(source, dotted, _hints(section)[field], raw)
+    if field == "kind" and _kinds(section) is not None:
+        return field, _check_kind(source, section, raw)
+    owner = _owner(section, field, kind)
+    value = _coerce(source, dotted, field_hints(owner)[field], raw)
     if factor != 1.0:
         value = tuple(v * factor for v in value) if isinstance(value, tuple) else value * factor
-    problem = check_value(_fields(section)[field].metadata["check"], value)
+    problem = check_value(_class_fields(owner)[field].metadata["check"], value)
     if problem is not None:
         raise ProblemError(source, dotted, f"must be {problem}, got {raw!r}", problem)
     return field, value
+
+
+def _check_kind(source: str, section: str, raw: Any) -> str:
+    """``raw`` as a kind of ``section``, or ProblemError."""
+    dotted = f"{section}.kind"
+    kind = _coerce(source, dotted, str, raw)
+    kinds = _kinds(section) or {}
+    if kind not in kinds:
+        allowed = ", ".join(repr(k) for k in kinds)
+        raise ProblemError(source, dotted, f"must be one of {allowed}, got {raw!r}", f"one of {allowed}")
+    return kind
 
 
 def _build(data: Any, source: str, origins: Mapping[tuple[str, str], str] | None = None) -> Problem:
@@ -251,7 +293,7 @@ def _build(data: Any, source: str, origins: Mapping[tuple[str, str], str] | None
     when it is not ``source`` (``"--set"`` for overrides).
     """
     origins = origins or {}
-    sections = _section_classes()
+    sections = _section_names()
     if not isinstance(data, Mapping):
         raise ProblemError(source, "", f"expected a table of sections, got {type(data).__name__}")
 
@@ -269,10 +311,13 @@ def _build(data: Any, source: str, origins: Mapping[tuple[str, str], str] | None
             raise ProblemError(
                 source, name, f"expected a table [{name}], got {table!r} ({type(table).__name__})", f"[{name}]"
             )
+        kind = None
+        if _kinds(name) is not None and "kind" in table:
+            kind = _check_kind(origin(name, "kind"), name, table["kind"])
         for key, raw in table.items():
             key = str(key)
             src = origin(name, key)
-            field, value = _check_entry(src, name, key, raw)
+            field, value = _check_entry(src, name, key, raw, kind)
             if (name, field) in written:
                 first = written[(name, field)]
                 raise ProblemError(
@@ -293,79 +338,40 @@ def _build(data: Any, source: str, origins: Mapping[tuple[str, str], str] | None
             return origin(section, "kind"), f"{section}.{field}"
         return source, f"{section}.{field}"
 
-    # keys that the chosen kind does not use
-    for section, kinds in KIND_FIELDS.items():
-        kind = values[section].get("kind", getattr(_defaults(section), "kind"))
-        used = kinds[kind]
-        for field in _fields(section):
-            if field in used or not _is_kind_specific(section, field) or (section, field) not in written:
+    built = {}
+    for section in sections:
+        given = values[section]
+        kind = given.pop("kind", None) if _kinds(section) is not None else None
+        cls = _section_class(section, kind)
+        own = _class_fields(cls)
+        for field in list(given):
+            if field in own:
                 continue
-            value = values[section][field]
-            if isinstance(value, tuple) and not value:
-                continue  # "none": harmless with any kind
+            if isinstance(given[field], tuple) and not given[field]:
+                del given[field]  # an empty list states "none": harmless with any kind
+                continue
             src, dotted = locate(section, field)
             users = " or ".join(repr(k) for k in _kind_users(section, field))
             raise ProblemError(
                 src,
                 dotted,
-                f"is used only with {section}.kind = {users}, not with {section}.kind = {kind!r}; remove it",
-                ", ".join(_keys_for_kind(section, kind)),
+                f"is used only with {section}.kind = {users}, not with {section}.kind = {cls.kind!r}; remove it",
+                ", ".join(_keys(section, cls.kind)),
             )
+        built[section] = cls(**given)
 
-    problem = Problem(**{name: cls(**values[name]) for name, cls in sections.items()})
+    # rules between the fields of a section
+    for section in sections:
+        validate = getattr(built[section], "validate", None)
+        if validate is None:
+            continue
 
-    # cross-field rules
-    sea = problem.sea
-    if sea.kind == "harmonics":
-        names = ("amplitudes", "frequencies", "phases")
-        lengths = [len(getattr(sea, n)) for n in names]
-        for n, length in zip(names, lengths):
-            if length == 0:
-                src, dotted = locate("sea", n)
-                raise ProblemError(
-                    src, dotted, "must be a non-empty list with sea.kind = 'harmonics'", "a non-empty list"
-                )
-        for n, length in zip(names, lengths):
-            if length != lengths[0]:
-                src, dotted = locate("sea", n)
-                got = ", ".join(f"{m} {k}" for m, k in zip(names, lengths))
-                raise ProblemError(
-                    src,
-                    dotted,
-                    f"sea.amplitudes, sea.frequencies and sea.phases must have equal lengths, got {got}",
-                    "lists of equal length",
-                )
+        def fail(field: str, reason: str, allowed: str = "", section: str = section) -> typing.NoReturn:
+            src, dotted = locate(section, field)
+            raise ProblemError(src, dotted, reason, allowed)
 
-    payout = problem.payout
-    if payout.kind == "schedule":
-        for n in ("times", "velocities"):
-            if not getattr(payout, n):
-                src, dotted = locate("payout", n)
-                raise ProblemError(
-                    src, dotted, "must be a non-empty list with payout.kind = 'schedule'", "a non-empty list"
-                )
-        if len(payout.velocities) != len(payout.times):
-            src, dotted = locate("payout", "velocities")
-            raise ProblemError(
-                src,
-                dotted,
-                f"must have as many entries as payout.times ({len(payout.times)}), got {len(payout.velocities)}",
-                "a list as long as payout.times",
-            )
-        if payout.times[0] != 0.0:
-            src, dotted = locate("payout", "times")
-            raise ProblemError(src, dotted, f"must start at 0, got {payout.times[0]!r}", "a first entry of 0")
-
-    solver = problem.solver
-    if not solver.output_interval < solver.duration:
-        src, dotted = locate("solver", "output_interval")
-        raise ProblemError(
-            src,
-            dotted,
-            f"must be < solver.duration ({solver.duration!r} s), got {solver.output_interval!r}",
-            "a number < solver.duration",
-        )
-    return problem
+        validate(fail)
+    return Problem(**built)
 
 
 # --------------------------------------------------------------------------- public API
@@ -401,9 +407,7 @@ def problem_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Proble
 
     Notes
     -----
-    ``Problem.to_dict()`` reads back through this function only when it
-    carries no key that its ``kind`` does not use (true for the defaults);
-    :func:`problem_to_toml` always writes a readable file.
+    ``Problem.to_dict()`` reads back through this function to an equal problem.
     """
     return _build(data, source)
 
@@ -441,7 +445,7 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     example = "section.key=value, e.g. isolator.stiffness=2e5"
     if not sep:
         raise ProblemError(OVERRIDE_SOURCE, name, f"malformed override {text!r}; expected {example}", example)
-    sections = list(_section_classes())
+    sections = list(_section_names())
     section, dot, key = name.partition(".")
     section, key = section.strip(), key.strip()
     if not dot:
@@ -521,8 +525,8 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
             raise ProblemError(
                 source, section, f"expected a table [{section}], got {table!r} ({type(table).__name__})", f"[{section}]"
             )
-        field = _field_of(section, key)[0]  # type: ignore[index]  # parse_override checked the key
-        if field == "kind" and section in KIND_FIELDS:
+        field = _resolve(OVERRIDE_SOURCE, section, key)[0]  # parse_override checked the key
+        if field == "kind" and _kinds(section) is not None:
             _drop_for_new_kind(source, section, table, origins, value)
         _set_entry(table, section, key, value, origins)
         origins[(section, key)] = OVERRIDE_SOURCE
@@ -572,7 +576,7 @@ def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any]
             base[section] = table
             continue
         target = base[section]
-        if section in KIND_FIELDS and "kind" in table:
+        if _kinds(section) is not None and "kind" in table:
             _drop_for_new_kind(base_path, section, target, origins, table["kind"])
         for key, value in table.items():
             _set_entry(target, section, str(key), value, origins)
@@ -596,21 +600,21 @@ def _drop_for_new_kind(
     source: str, section: str, table: dict[str, Any], origins: Mapping[tuple[str, str], str], new_kind: Any
 ) -> None:
     """Drop the entries used only by the table's own kind when ``--set`` or an extending file switches kind."""
-    kinds = KIND_FIELDS[section]
+    kinds = _kinds(section) or {}
     if not isinstance(new_kind, str) or new_kind not in kinds:
         return  # the bad kind is reported when the problem is built
-    old_kind = table.get("kind", getattr(_defaults(section), "kind"))
+    old_kind = table.get("kind", _default_kind(section))
     if origins.get((section, "kind")) == OVERRIDE_SOURCE or not isinstance(old_kind, str) or old_kind not in kinds:
         return  # only the file's own, valid kind licenses its entries
+    old_fields, new_fields = _class_fields(kinds[old_kind]), _class_fields(kinds[new_kind])
     for key in list(table):
         key = str(key)
         if origins.get((section, key)) == OVERRIDE_SOURCE:
             continue
         found = _field_of(section, key)
-        if found and found[0] in kinds[old_kind] and found[0] not in kinds[new_kind]:
-            _check_entry(
-                origins.get((section, key), source), section, key, table[key]
-            )  # still validate what the file says
+        if found and found[0] in old_fields and found[0] not in new_fields:
+            # still validate what the file says
+            _check_entry(origins.get((section, key), source), section, key, table[key], old_kind)
             del table[key]
 
 
@@ -633,8 +637,12 @@ def _toml_string(text: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def _toml_value(value: Any) -> str:
-    """A TOML value: bools lowercase, ints, floats by repr, quoted strings, arrays."""
+def _toml_value(value: Any, hint: Any = None) -> str:
+    """A TOML value: bools lowercase, ints, floats by repr, quoted strings, arrays, inline tables (``hint``)."""
+    if hint == NumberTable:
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value) + " }" if value else "{}"
+    if hint == RangeTable:
+        return "{ " + ", ".join(f"{k} = {_toml_value([lo, hi])}" for k, lo, hi in value) + " }" if value else "{}"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -651,21 +659,27 @@ def _toml_value(value: Any) -> str:
 def _meaning(section: str, field: dataclasses.Field) -> str:
     meta = field.metadata
     text = meta["doc"]
-    if isinstance(meta["check"], tuple):
-        text += "; one of " + ", ".join(_toml_value(c) for c in meta["check"])
+    allowed = choices(meta["check"])
+    if allowed is not None:
+        text += "; one of " + ", ".join(_toml_value(c) for c in allowed)
     users = _kind_users(section, field.name)
     if users:
         text += f"; only with {section}.kind = {' or '.join(repr(k) for k in users)}"
     return text
 
 
+def _kind_meaning(section: str) -> str:
+    kinds, doc = KIND_SECTIONS[section]
+    return f"{doc}; one of " + ", ".join(_toml_value(k) for k in kinds)
+
+
 def problem_to_toml(problem: Problem) -> str:
     """The problem as a complete TOML problem file, SI units.
 
     Every key of every section is written, with its unit and meaning as a
-    comment. A kind-specific key that the section's ``kind`` does not use is
-    written commented out (it would be rejected), except empty lists, which
-    are written as ``[]``; so the defaults produce a file that sets every key.
+    comment. In a section chosen by kind, the keys of the other kinds follow,
+    commented out, with their defaults (they would be rejected with this
+    kind); so the defaults produce a file that sets every key they use.
 
     Parameters
     ----------
@@ -680,28 +694,34 @@ def problem_to_toml(problem: Problem) -> str:
     ------
     ValueError
         If the problem would not read back equal: it fails validation (e.g.
-        built in code with a negative mass), or a key its ``kind`` does not
-        use holds a non-default value (which cannot be written).
+        built in code with a negative mass).
     """
     lines = ["# isolator_opt problem file: every key, SI units.", ""]
-    for section in _section_classes():
+    for section in _section_names():
         obj = getattr(problem, section)
         doc = (type(obj).__doc__ or "").strip().splitlines()
         if doc:
             lines.append(f"# {doc[0]}")
         lines.append(f"[{section}]")
-        kind = getattr(obj, "kind", None)
-        used = KIND_FIELDS.get(section, {}).get(kind, ())
         entries = []
-        for field in _fields(section).values():
+        if _kinds(section) is not None:
+            entries.append((f"kind = {_toml_value(obj.kind)}", _kind_meaning(section)))
+        own = _class_fields(type(obj))
+        hints = field_hints(type(obj))
+        for field in own.values():
             value = getattr(obj, field.name)
-            text = f"{field.name} = {_toml_value(value)}"
             unit = field.metadata["unit"]
             comment = (f"[{unit}] " if unit != "-" else "") + _meaning(section, field)
-            if _is_kind_specific(section, field.name) and field.name not in used and value not in ((), []):
-                text = "# " + text
-                comment += f"; not used with kind = {kind!r}"
-            entries.append((text, comment))
+            entries.append((f"{field.name} = {_toml_value(value, hints[field.name])}", comment))
+        for cls in _classes(section):
+            for field in _class_fields(cls).values():
+                if field.name in own or any(f"# {field.name} = " in e[0] for e in entries):
+                    continue
+                default = getattr(cls(), field.name)
+                unit = field.metadata["unit"]
+                comment = (f"[{unit}] " if unit != "-" else "") + _meaning(section, field)
+                comment += f"; not used with kind = {obj.kind!r}"
+                entries.append((f"# {field.name} = {_toml_value(default, field_hints(cls)[field.name])}", comment))
         width = max(len(t) for t, _ in entries)
         lines.extend(f"{t:<{width}}  # {c}" for t, c in entries)
         lines.append("")
@@ -713,14 +733,14 @@ def problem_to_toml(problem: Problem) -> str:
         raise ValueError(f"the problem cannot be written as a valid problem file: {exc}") from exc
     if back != problem:
         differ = [
-            f"{s}.{f}"
-            for s in _section_classes()
-            for f in _fields(s)
-            if getattr(getattr(back, s), f) != getattr(getattr(problem, s), f)
+            f"{s}.{k}"
+            for s in _section_names()
+            for k, v in problem.to_dict()[s].items()
+            if back.to_dict()[s].get(k) != v
         ]
         raise ValueError(
             "the problem cannot be written so that it reads back equal; "
-            f"these values would not survive: {', '.join(differ)} (unused by their kind, or not of the field's type)"
+            f"these values would not survive: {', '.join(differ)} (not of the field's type)"
         )
     return text
 
@@ -728,8 +748,9 @@ def problem_to_toml(problem: Problem) -> str:
 def describe_keys() -> str:
     """A table of every ``section.key`` with its unit, default and meaning.
 
-    For the command line's help. Unit aliases (:data:`UNIT_ALIASES`) are
-    listed after their section's fields.
+    For the command line's help. In a section chosen by kind, ``kind`` comes
+    first, then the keys of every kind (each says which kinds use it); unit
+    aliases (:data:`UNIT_ALIASES`) are listed after their section's fields.
 
     Returns
     -------
@@ -737,19 +758,25 @@ def describe_keys() -> str:
         Plain-text table, one key per line, with a header line.
     """
     rows = [("key", "unit", "default", "meaning")]
-    for section in _section_classes():
-        defaults = _defaults(section)
-        for field in _fields(section).values():
-            rows.append(
-                (
-                    f"{section}.{field.name}",
-                    field.metadata["unit"],
-                    _toml_value(getattr(defaults, field.name)),
-                    _meaning(section, field),
+    for section in _section_names():
+        if _kinds(section) is not None:
+            rows.append((f"{section}.kind", "-", _toml_value(_default_kind(section)), _kind_meaning(section)))
+        for cls in _classes(section):
+            defaults = cls()
+            hints = field_hints(cls)
+            for field in _class_fields(cls).values():
+                if any(r[0] == f"{section}.{field.name}" for r in rows):
+                    continue
+                rows.append(
+                    (
+                        f"{section}.{field.name}",
+                        field.metadata["unit"],
+                        _toml_value(getattr(defaults, field.name), hints[field.name]),
+                        _meaning(section, field),
+                    )
                 )
-            )
         for alias, (field_name, factor, unit) in UNIT_ALIASES.get(section, {}).items():
-            default = getattr(defaults, field_name)
+            default = getattr(_owner(section, field_name, None)(), field_name)
             if isinstance(default, tuple):
                 shown = "[" + ", ".join(f"{v / factor:.10g}" for v in default) + "]"
             else:

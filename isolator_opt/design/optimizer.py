@@ -54,12 +54,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..errors import SolverError
 from ..physics.model import ModelStructure, build_model
 from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
 from ..solvers.sensitivity import SensitivityRun, simulate_sensitivities
-from .space import DesignSpace, phase_shifted, scenario_shifts, with_smoothing
+from .space import DesignSpace, scenario_shifts, time_shifted, with_smoothing
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as converged."""
@@ -98,7 +98,7 @@ class LandingEvaluator:
         model = build_model(self.structure)
         self.scenarios = []
         for shift in shifts:
-            scenario = phase_shifted(problem, shift)
+            scenario = time_shifted(problem, shift)
             self.scenarios.append(_Scenario(scenario, model.parameter_vector(scenario)))
         self.indices = [model.index(n) for n in space.names]
         o = problem.optimize
@@ -366,7 +366,7 @@ def _linear_payout_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[l
     rate: list[Any] = [(v[k + 1] - v[k]) / h for k in range(len(v) - 1)]
     if space.has("payout_gain"):
         # |dv/dt| <= |v_sched'| + |k| max|d2z_f/dt2| <= a_max: both signs of both terms
-        amax_heave = sum(a * (2 * np.pi * f) ** 2 for a, f, _ in problem.sea.components())
+        amax_heave = problem.sea.acceleration_bound
         g = w[space.names.index("payout_gain")] * amax_heave
         for r in rate:
             for sign in (1.0, -1.0):
@@ -419,7 +419,8 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         The problem, already in the design space's form (:func:`isolator_opt.design.prepare`).
     space : DesignSpace
     shifts : list of float, optional
-        Wave phase shifts of the scenarios (rad); default from
+        Time shifts of the crane-tip motion of the scenarios (s, see
+        :func:`isolator_opt.design.space.scenario_shifts`); default from
         ``optimize.scenario_phases``.
 
     Returns
@@ -435,7 +436,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
     """
     o = problem.optimize
     if shifts is None:
-        shifts = scenario_shifts(o.scenario_phases)
+        shifts = scenario_shifts(problem, o.scenario_phases)
     w = space.initial.copy()
     history: list[StageRecord] = []
     sigma: float | None = None

@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..errors import ProblemError
+from ..physics.laws import ISOLATOR_LAWS
 from ..solvers.sensitivity import Directions
 
 
@@ -111,7 +112,7 @@ class DesignSpace:
             out["stiffness_N_per_m"] = values["K"]
         if "C" in values:
             out["damping"] = values["C"]
-            out["damping_unit"] = "N s/m" if self.law == "linear" else "N s2/m2"
+            out["damping_unit"] = ISOLATOR_LAWS[self.law].damping_unit
         if self.payout_times:
             out["payout_times_s"] = list(self.payout_times)
             out["payout_velocities_m_per_s"] = [values[f"payout_v{k}"] for k in range(len(self.payout_times))]
@@ -124,8 +125,6 @@ def _check_bounds(source: str, problem: Problem) -> None:
     o = problem.optimize
     pairs = [
         ("stiffness_min", "stiffness_max"),
-        ("damping_linear_min", "damping_linear_max"),
-        ("damping_quadratic_min", "damping_quadratic_max"),
         ("feedback_gain_min", "feedback_gain_max"),
         ("winch_speed_min", "winch_speed_max"),
     ]
@@ -147,9 +146,12 @@ def _check_bounds(source: str, problem: Problem) -> None:
             raise ProblemError(
                 source, "optimize.landing_horizon", "is not before the end of the run", "< solver.duration"
             )
-    if o.scenario_phases > 1 and problem.sea.kind == "calm":
+    if o.scenario_phases > 1 and problem.sea.reference_period is None:
         raise ProblemError(
-            source, "optimize.scenario_phases", "a calm sea has no wave phase", "1 with sea.kind = 'calm'"
+            source,
+            "optimize.scenario_phases",
+            f"sea.kind = {problem.sea.kind!r} has no wave phase to spread scenarios over",
+            f"1 with sea.kind = {problem.sea.kind!r}",
         )
     if o.rest_window >= problem.solver.duration:
         raise ProblemError(source, "optimize.rest_window", "is not shorter than the run", "< solver.duration")
@@ -187,14 +189,7 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
     times: tuple[float, ...] = ()
     fixed: list[tuple[str, float]] = []
     if o.kind in ("size_isolator", "codesign"):
-        c_lo, c_hi = (
-            (o.damping_linear_min, o.damping_linear_max)
-            if law == "linear"
-            else (
-                o.damping_quadratic_min,
-                o.damping_quadratic_max,
-            )
-        )
+        c_lo, c_hi = o.damping_range(law)
         # start feasible on the stroke: at least 1.15x the stiffness at which the
         # equipment's weight, shared by the two isolators, uses the allowed stroke
         # statically (the dynamic overshoot of a landing adds a few per cent). From
@@ -206,7 +201,7 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
         c0 = float(np.clip(problem.isolator.damping, c_lo, c_hi))
         for name, label, unit, v0, lo, hi in (
             ("K", "stiffness", "N/m", k0, o.stiffness_min, o.stiffness_max),
-            ("C", "damping", "N s/m" if law == "linear" else "N s2/m2", c0, c_lo, c_hi),
+            ("C", "damping", ISOLATOR_LAWS[law].damping_unit, c0, c_lo, c_hi),
         ):
             names.append(name)
             labels.append(label)
@@ -261,21 +256,22 @@ def prepare(problem: Problem, space: DesignSpace) -> Problem:
     return space.problem(problem, space.initial)
 
 
-def phase_shifted(problem: Problem, shift: float) -> Problem:
-    """The same sea ``shift`` rad later in the first component's cycle (all components shifted in time together)."""
-    sea = problem.sea
-    if sea.kind == "sinusoid":
-        return problem.replace(sea={"phase": sea.phase + shift})
-    if sea.kind == "harmonics":
-        f1 = sea.frequencies[0]
-        phases = tuple(ph + shift * f / f1 for ph, f in zip(sea.phases, sea.frequencies, strict=True))
-        return problem.replace(sea={"phases": phases})
-    return problem
+def time_shifted(problem: Problem, seconds: float) -> Problem:
+    """``problem`` with its crane-tip motion ``seconds`` later: ``z_f(t + seconds)`` (the sea's own time shift)."""
+    return dataclasses.replace(problem, sea=problem.sea.time_shifted(seconds))
 
 
-def scenario_shifts(count: int) -> list[float]:
-    """``count`` phase shifts evenly spaced over one wave cycle, from 0 (rad)."""
-    return [2.0 * math.pi * j / count for j in range(count)]
+def scenario_shifts(problem: Problem, count: int) -> list[float]:
+    """``count`` time shifts (s) evenly spaced over one reference period of the sea, from 0.
+
+    The reference period is the sea's (the first component's, for harmonics):
+    the scenarios are ``count`` wave phases of it. A sea without one (calm)
+    has the single shift 0.
+    """
+    period = problem.sea.reference_period
+    if period is None:
+        return [0.0]
+    return [period * j / count for j in range(count)]
 
 
 def with_smoothing(problem: Problem, factor: float) -> Problem:

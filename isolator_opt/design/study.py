@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..errors import SolverError
 from ..solvers.hybrid import simulate_hybrid
 from ..solvers.results import LandingResult
 from ..solvers.simulate import simulate
 from .optimizer import SolveResult, solve_design
-from .space import DesignSpace, design_space, phase_shifted, prepare, scenario_shifts
+from .space import DesignSpace, design_space, prepare, scenario_shifts, time_shifted
 from .verification import (
     HYBRID_TOLERANCES,
     SMOOTH_TOLERANCES,
@@ -106,7 +106,10 @@ class WorstCase:
     """One design swept over wave phases."""
 
     label: str
-    phases: list[float]
+    shifts: list[float]
+    """time shift of the crane-tip motion at each scenario, s"""
+    phases: list[float | None]
+    """the reference phase of the sea at each scenario (rad; None for a sea without one)"""
     objective: list[float | None]
     constraints_ok: list[bool]
 
@@ -116,6 +119,7 @@ class WorstCase:
         worst = max(finite) if len(finite) == len(self.objective) else None
         return {
             "label": self.label,
+            "time_shifts_s": self.shifts,
             "phases_rad": self.phases,
             "objective_m_per_s2": self.objective,
             "worst_objective_m_per_s2": worst,
@@ -230,11 +234,13 @@ def _solve_law(problem: Problem, law: str, source: str, shifts: list[float], hyb
 
 def worst_case(label: str, problem: Problem, count: int) -> WorstCase:
     """``problem`` (one design) simulated at ``count`` wave phases (default tolerances)."""
-    shifts = scenario_shifts(count)
+    shifts = scenario_shifts(problem, count)
     objective: list[float | None] = []
     oks: list[bool] = []
+    phases: list[float | None] = []
     for shift in shifts:
-        shifted = phase_shifted(problem, shift)
+        shifted = time_shifted(problem, shift)
+        phases.append(shifted.sea.reference_phase)
         try:
             result = simulate(shifted, outputs="all")
         except SolverError:
@@ -243,7 +249,7 @@ def worst_case(label: str, problem: Problem, count: int) -> WorstCase:
             continue
         objective.append(objective_value(problem, result))
         oks.append(all_ok(check_constraints(problem, result, SMOOTH_TOLERANCES)))
-    return WorstCase(label, [problem.sea.phase + s for s in shifts], objective, oks)
+    return WorstCase(label, shifts, phases, objective, oks)
 
 
 def run_design_study(
@@ -268,7 +274,7 @@ def run_design_study(
     for law in laws:
         design_space(problem, law, source)  # every setting checked before the first solve
     note = progress or (lambda _msg: None)
-    shifts = scenario_shifts(o.scenario_phases)
+    shifts = scenario_shifts(problem, o.scenario_phases)
     outcomes = []
     for law in laws:
         note(f"optimising the {law} law over {len(shifts)} scenario(s)")

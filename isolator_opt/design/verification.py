@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
 
 

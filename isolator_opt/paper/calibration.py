@@ -95,7 +95,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..config.parameters import Problem
+from ..config import Problem
+from ..physics.inputs import SinusoidSea
 from .closed_form import STANDARD_GRAVITY, SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
 from .comparison import FIG5_CASES
 from .release_velocity import (
@@ -801,7 +802,7 @@ def _metrics(problem: Problem) -> dict[str, float | None]:
             out[f"{tag}: peak_accel (m/s2)"] = None
             out[f"{tag}: peak_accel_landing (m/s2)"] = None
     sea = problem.sea
-    if sea.kind != "sinusoid":
+    if not isinstance(sea, SinusoidSea):
         raise ValueError(f"the sensitivity's release velocity needs sea.kind = 'sinusoid', got {sea.kind!r}")
     rv = release_velocity_report(problem, frequency=sea.frequency, amplitude=sea.amplitude, phase=sea.phase)
     out["release velocity Eq. 30 corrected (m/min)"] = rv["paper_corrected"]["m_per_min"]

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY
+from ..config import GRAVITY
 
 
 @dataclass(frozen=True)

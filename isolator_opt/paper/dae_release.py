@@ -11,7 +11,7 @@ independent check of the closed form.
 
 from __future__ import annotations
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..solvers.simulate import simulate
 
 

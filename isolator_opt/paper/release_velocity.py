@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..config.parameters import Problem
+from ..config import Problem
 from .closed_form import (
     STANDARD_GRAVITY,
     SuspendedSystem,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY, M_PER_MIN, Problem
+from ..config import GRAVITY, M_PER_MIN, Problem
 from ..solvers.simulate import simulate
 from ..studies.parametric import DampingSweep, SeaStateSweep, damping_sweep, sea_state_sweep
 from . import comparison as cmp

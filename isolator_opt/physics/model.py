@@ -1,6 +1,6 @@
 r"""The landing model as one smooth semi-explicit DAE in CasADi (no I/O here).
 
-Bodies and coordinates (``../shared/MODEL.md``; z positive down, SI)::
+Bodies and coordinates (``docs/model.md``; z positive down, SI)::
 
     q = [z1, theta, g2, g3]      z1: vertical displacement of the hook point A (m)
                                  theta: rotation about A, positive lowers B (rad)
@@ -24,7 +24,7 @@ builds the mass matrix and the velocity terms from the kinematics.
 ``variant="paper"`` uses the paper's Eq. (3), (4) and (15) as printed for the
 body (diagonal mass matrix, arms ``H - R``, the term ``-m1 R theta' z1'``),
 with the rope force counted once and the plungers from their own force
-balance (NOTES.md 9-10).
+balance (``docs/paper-notes.md``, notes 9-10).
 
 Forces (N):
 
@@ -39,7 +39,7 @@ Forces (N):
 - plunger i: ``m_i p_i'' = m_i g + N_i - lam_i``;
 
 where ``kv`` is the smoothed one-sided Kelvin-Voigt law
-(:func:`isolator_opt.smoothing.one_sided_kelvin_voigt`). Contacts (algebraic
+(:func:`isolator_opt.physics.smoothing.one_sided_kelvin_voigt`). Contacts (algebraic
 equations), smoothed Fischer-Burmeister on rate-augmented gaps:
 
 - platform: ``FB((g_i + tau g_i') / w_p, lam_i) = 0``, ``g_i = z_platform - p_i``,
@@ -47,30 +47,53 @@ equations), smoothed Fischer-Burmeister on rate-augmented gaps:
 i.e. ``gap * force = w_p * m_i g`` with gap > 0: the smoothing width ``w_p``
 (m) is the gap at which the platform carries the plunger's weight; the rate
 term (``tau``, s) makes a landing inelastic (the plunger cannot rebound) and
-keeps IDAS robust (CASADI-NOTES). Both -> 0 (``w_p`` faster) is the hard
+keeps IDAS robust (measured). Both -> 0 (``w_p`` faster) is the hard
 complementarity limit.
+
+The parameter vector ``p`` holds, in this order, the physical parameters
+(:data:`PHYSICAL_PARAMETERS`), the damping law's extra parameters
+(``law_<name>``), the heave input's and the payout input's parameters (each
+input names its own, :mod:`isolator_opt.physics.inputs`).
+:func:`build_model` is written as the steps of the method: symbols, inputs,
+consistent initial state, forces, equations of motion, outputs.
 """
+
 
 from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..config.parameters import GRAVITY, MODEL_VARIANTS, Problem
-from .inputs import HarmonicHeave, PiecewiseLinearPayout
+from ..config import GRAVITY, MODEL_VARIANTS, Problem
+from .inputs import HarmonicHeave, HeaveStructure, PayoutStructure, PiecewiseLinearPayout
+from .kinematics import BodyGeometry, body_equations, body_geometry, rope_stiffness
 from .laws import ISOLATOR_LAWS
+from .outputs import OUTPUT_NAMES, output_table
 from .smoothing import (
     fischer_burmeister,
     one_sided_kelvin_voigt,
     smooth_max0_integral,
     smooth_max0_inverse,
 )
+
+__all__ = [
+    "ALGEBRAIC_NAMES",
+    "OUTPUT_NAMES",
+    "PHYSICAL_PARAMETERS",
+    "STATE_NAMES",
+    "LandingModel",
+    "ModelParameters",
+    "ModelStructure",
+    "build_model",
+    "parameter_names",
+    "rope_natural_frequency",
+    "split_parameters",
+]
 
 STATE_NAMES = ("z1", "theta", "gap_B", "gap_C", "dz1", "dtheta", "dgap_B", "dgap_C")
 ALGEBRAIC_NAMES = ("lam_B", "lam_C")
@@ -119,8 +142,8 @@ class ModelStructure:
     damping_law: str = "quadratic"
     one_way_damper: bool = False
     length_dependent_stiffness: bool = True
-    heave: HarmonicHeave = field(default_factory=lambda: HarmonicHeave(1))
-    payout: PiecewiseLinearPayout = field(default_factory=lambda: PiecewiseLinearPayout((0.0,)))
+    heave: HeaveStructure = field(default_factory=lambda: HarmonicHeave(1))
+    payout: PayoutStructure = field(default_factory=lambda: PiecewiseLinearPayout((0.0,)))
 
     def __post_init__(self) -> None:
         if self.variant not in MODEL_VARIANTS:
@@ -136,9 +159,48 @@ class ModelStructure:
             damping_law=problem.isolator.damping_law,
             one_way_damper=problem.isolator.one_way_damper,
             length_dependent_stiffness=problem.rope.length_dependent_stiffness,
-            heave=HarmonicHeave.for_sea(problem.sea),
-            payout=PiecewiseLinearPayout.for_payout(problem.payout),
+            heave=problem.sea.structure(),
+            payout=problem.payout.structure(),
         )
+
+
+def parameter_names(structure: ModelStructure) -> tuple[str, ...]:
+    """Names of the entries of the parameter vector: physical, ``law_*``, the heave's, the payout's."""
+    law = ISOLATOR_LAWS[structure.damping_law]
+    return (
+        tuple(n for n, _ in PHYSICAL_PARAMETERS)
+        + tuple(f"law_{q.name}" for q in law.parameters)
+        + tuple(structure.heave.parameter_names)
+        + tuple(structure.payout.parameter_names)
+    )
+
+
+@dataclass(frozen=True)
+class ModelParameters:
+    """The parameter vector's entries by role (CasADi expressions)."""
+
+    physical: dict[str, Any]
+    """by the names of :data:`PHYSICAL_PARAMETERS`"""
+    law: dict[str, Any]
+    """the damping law's extra parameters, by their names (without ``law_``)"""
+    heave: Any
+    """the heave input's slice"""
+    payout: Any
+    """the payout input's slice"""
+
+
+def split_parameters(structure: ModelStructure, p: Any) -> ModelParameters:
+    """``p`` (the whole parameter vector) cut into its roles, in the order of :func:`parameter_names`."""
+    law = ISOLATOR_LAWS[structure.damping_law]
+    n_phys, n_law = len(PHYSICAL_PARAMETERS), len(law.parameters)
+    n_heave = len(structure.heave.parameter_names)
+    start_heave = n_phys + n_law
+    return ModelParameters(
+        physical={n: p[i] for i, (n, _) in enumerate(PHYSICAL_PARAMETERS)},
+        law={q.name: p[n_phys + i] for i, q in enumerate(law.parameters)},
+        heave=p[start_heave : start_heave + n_heave],
+        payout=p[start_heave + n_heave :],
+    )
 
 
 @dataclass
@@ -149,8 +211,7 @@ class LandingModel:
     ----------
     structure : ModelStructure
     parameter_names : tuple of str
-        Names of the entries of the parameter vector ``p`` (physical ones,
-        then ``heave_*``, ``payout_v*`` and ``payout_gain``).
+        Names of the entries of the parameter vector ``p`` (:func:`parameter_names`).
     dae : dict
         ``{'t', 'x', 'z', 'p', 'ode', 'alg'}`` for ``casadi.integrator``.
     initial_state : casadi.Function
@@ -175,13 +236,15 @@ class LandingModel:
         if ModelStructure.from_problem(problem) != self.structure:
             raise ValueError("problem's model structure differs from this model's; build it with build_model")
         values: list[float] = []
-        for name, where in PHYSICAL_PARAMETERS:
+        for _, where in PHYSICAL_PARAMETERS:
             if where is None:
                 values.append(GRAVITY)
             else:
                 values.append(float(getattr(getattr(problem, where[0]), where[1])))
-        values += self.structure.heave.parameter_values(problem.sea)
-        values += self.structure.payout.parameter_values(problem.payout)
+        law = problem.isolator.law_parameter_values()
+        values += [law[q.name] for q in ISOLATOR_LAWS[self.structure.damping_law].parameters]
+        values += problem.sea.parameter_values()
+        values += problem.payout.parameter_values()
         return np.array(values, dtype=float)
 
     def index(self, name: str) -> int:
@@ -189,143 +252,84 @@ class LandingModel:
         return self.parameter_names.index(name)
 
 
-OUTPUT_NAMES = (
-    "a_G",
-    "v_G",
-    "z_G",
-    "theta_rate",
-    "theta_ddot",
-    "delta",
-    "delta_rate",
-    "isolator_force",
-    "endstop_force",
-    "extension_force",
-    "platform_force",
-    "gap",
-    "attach_velocity",
-    "rope_tension",
-    "rope_elongation",
-    "rope_stiffness",
-    "heave",
-    "payout",
-    "release_velocity",
-    "kinetic_energy",
-    "potential_energy",
-    "supply_power",
-)
-"""Outputs of :attr:`LandingModel.outputs`; 2-vectors are (B, C)."""
+@dataclass
+class _Symbols:
+    """The symbols of the DAE and the parameters by role."""
+
+    t: Any
+    x: Any
+    z: Any
+    p: Any
+    params: ModelParameters
+
+    @property
+    def P(self) -> dict[str, Any]:
+        return self.params.physical
 
 
-@dataclass(frozen=True)
-class BodyGeometry:
-    """Heights (m, down positive) of the body's points as CasADi expressions of ``z1``, ``theta``."""
+@dataclass
+class _Inputs:
+    """Crane-tip heave, payout and the rope stiffness they set, as expressions of time."""
 
-    z_G: Any
-    attach: tuple[Any, Any]
-    """isolator attachment points B and C"""
-    attach0: tuple[Any, Any]
-    """the same at t = 0 (z1 = 0, theta = theta0)"""
-    z_platform: Any
-    """platform top: clearance H0 under the lowest attachment point at t = 0"""
+    zf: Any
+    dzf: Any
+    zf0: Any
+    """z_f(0): the elongation is measured from the winch position at t = 0"""
+    s: Any
+    v: Any
+    K_r: Any
+    dK_r: Any
+    K_r0: Any
 
 
-def body_geometry(P: dict[str, Any], z1: Any, theta: Any) -> BodyGeometry:
-    """The kinematics of MODEL.md: body point (xb, zb) at ``z1 + xb sin(theta) + zb cos(theta)``."""
-    R, L, H = P["R"], P["L"], P["H"]
+@dataclass
+class _Forces:
+    """The forces of the smooth model (N) and the kinematics they are written in."""
 
-    def height(xb: Any, zb: Any, z1_: Any, th_: Any) -> Any:
-        return z1_ + xb * ca.sin(th_) + zb * ca.cos(th_)
+    geometry: BodyGeometry
+    attach_v: tuple[Any, Any]
+    e: Any
+    du: Any
+    F_r: Any
+    lam: list[Any]
+    gap: list[Any]
+    gap_rate: list[Any]
+    plunger: tuple[Any, Any]
+    delta: list[Any]
+    ddelta: list[Any]
+    F_iso: list[Any]
+    F_es: list[Any]
+    mu: list[Any]
+    N: list[Any]
 
-    attach0 = (height(L / 2, H, 0, P["theta0"]), height(-L / 2, H, 0, P["theta0"]))
-    return BodyGeometry(
-        z_G=height(0, R, z1, theta),
-        attach=(height(L / 2, H, z1, theta), height(-L / 2, H, z1, theta)),
-        attach0=attach0,
-        z_platform=ca.fmax(attach0[0], attach0[1]) + P["H0"],
+
+def _symbols(structure: ModelStructure) -> _Symbols:
+    p = ca.SX.sym("p", len(parameter_names(structure)))
+    return _Symbols(
+        t=ca.SX.sym("t"),
+        x=ca.SX.sym("x", 8),
+        z=ca.SX.sym("z", len(ALGEBRAIC_NAMES)),
+        p=p,
+        params=split_parameters(structure, p),
     )
 
 
-def rope_stiffness(structure: ModelStructure, P: dict[str, Any], payout: Any, rate: Any) -> tuple[Any, Any, Any]:
-    """Rope stiffness ``n E A / l(t)`` (N/m), its rate (N/m/s) and its value at t = 0."""
-    n_EA = P["n_r"] * P["E_r"] * P["A_r"]
-    if structure.length_dependent_stiffness:
-        return n_EA / (P["l_R0"] + payout), -n_EA * rate / (P["l_R0"] + payout) ** 2, n_EA / P["l_R0"]
-    return n_EA / P["l_R0"], 0, n_EA / P["l_R0"]
+def _inputs(structure: ModelStructure, sym: _Symbols) -> _Inputs:
+    zf, dzf, _ = structure.heave.expressions(sym.t, sym.params.heave)
+    zf0, _, _ = structure.heave.expressions(0.0, sym.params.heave)
+    s, v = structure.payout.expressions(sym.t, sym.params.payout, (zf - zf0, dzf))
+    K_r, dK_r, K_r0 = rope_stiffness(structure.length_dependent_stiffness, sym.P, s, v)
+    return _Inputs(zf, dzf, zf0, s, v, K_r, dK_r, K_r0)
 
 
-def body_equations(
-    variant: str, P: dict[str, Any], q: Any, qd: Any, geometry: BodyGeometry, rope_force: Any, legs: Sequence[Any]
-) -> tuple[Any, Any, list[Any]]:
-    """The body's mass matrix (2x2) and right-hand side in (z1, theta), and the legs' force directions.
+def _initial_state(sym: _Symbols, geometry: BodyGeometry, K_r0: Any) -> tuple[Any, Any, Any]:
+    """``(x0, z0, e0)``: at rest, hanging on the rope, the plungers on their extension stops.
 
-    ``M_body [z1'', theta''] = F_body``; a compressive leg force ``N_i`` at B or C
-    enters ``F_body`` as ``-N_i * arms[i]`` (the same directions carry the
-    constraint forces of the hybrid method). ``derived``: Lagrange's equations
-    of the kinetic energy of G and the rotation, generalised forces from the
-    virtual work. ``paper``: Eq. (3), (4) and (15) as printed (NOTES 9-10).
+    ``e0`` is the rope elongation at t = 0 that carries the hanging weight.
     """
-    m1, I_G, R, L, H, g = P["m1"], P["I_G"], P["R"], P["L"], P["H"], P["g"]
-    qb, qbd = q[:2], qd[:2]
-    th = q[1]
-    if variant == "derived":
-        vG = ca.jtimes(geometry.z_G, q, qd)
-        xG_dot = -R * ca.cos(th) * qd[1]  # horizontal velocity of G (A moves vertically only)
-        T_body = 0.5 * m1 * (vG**2 + xG_dot**2) + 0.5 * I_G * qd[1] ** 2
-        M_body = ca.hessian(T_body, qbd)[0]
-        bias = ca.jtimes(ca.gradient(T_body, qbd), qb, qbd) - ca.gradient(T_body, qb)
-        arms = [ca.jacobian(geometry.attach[i], qb).T for i in range(2)]
-        # generalised forces: gravity at G, rope at A (z1), legs at B and C
-        F_body = m1 * g * ca.jacobian(geometry.z_G, qb).T - rope_force * ca.vertcat(1, 0) - bias
-    else:
-        M_body = ca.diag(ca.vertcat(m1, I_G + m1 * R**2))
-        # the paper's arms (H - R) of Eq. (15)
-        arms = [
-            ca.vertcat(1, L / 2 * ca.cos(th) - (H - R) * ca.sin(th)),
-            ca.vertcat(1, -(L / 2 * ca.cos(th) + (H - R) * ca.sin(th))),
-        ]
-        F_body = ca.vertcat(
-            m1 * g + m1 * R * qd[1] ** 2 - rope_force,
-            -m1 * R * qd[1] * qd[0] - rope_force * R * th,
-        )
-    for i in range(2):
-        F_body = F_body - legs[i] * arms[i]
-    return M_body, F_body, arms
-
-
-@functools.lru_cache(maxsize=32)
-def build_model(structure: ModelStructure) -> LandingModel:
-    """Build (once per structure) the CasADi landing DAE."""
-    heave, payout = structure.heave, structure.payout
-    names = tuple(n for n, _ in PHYSICAL_PARAMETERS)
-    names += tuple(
-        f"heave_{kind}_{k}" for kind in ("amplitude", "frequency", "phase") for k in range(heave.n_components)
-    )
-    names += tuple(f"payout_v{k}" for k in range(len(payout.times))) + ("payout_gain",)
-
-    t = ca.SX.sym("t")
-    x = ca.SX.sym("x", 8)
-    z = ca.SX.sym("z", len(ALGEBRAIC_NAMES))
-    p = ca.SX.sym("p", len(names))
-    P = {n: p[i] for i, n in enumerate(names[: len(PHYSICAL_PARAMETERS)])}
-    p_heave = p[len(PHYSICAL_PARAMETERS) : len(PHYSICAL_PARAMETERS) + heave.n_params]
-    p_payout = p[len(PHYSICAL_PARAMETERS) + heave.n_params :]
-
-    m1, I_G, R, g = P["m1"], P["I_G"], P["R"], P["g"]
-    m2, m3 = P["m2"], P["m3"]
-    q, qd = x[:4], x[4:]
-    z1, th = q[0], q[1]
-    geometry = body_geometry(P, z1, th)
-    zG, (zB, zC) = geometry.z_G, geometry.attach
-    vB, vC = ca.jtimes(zB, q, qd), ca.jtimes(zC, q, qd)
+    P = sym.P
+    m1, m2, m3, g = P["m1"], P["m2"], P["m3"], P["g"]
     (zB0, zC0), z_plat = geometry.attach0, geometry.z_platform
-
-    # -- inputs
-    zf, dzf, _ = heave.expressions(t, p_heave)
-    zf0, _, _ = heave.expressions(0.0, p_heave)
-    s, v = payout.expressions(t, p_payout, (zf - zf0, dzf))
-    K_r, dK_r, K_r0 = rope_stiffness(structure, P, s, v)
-
-    # -- consistent initial state (at rest, plungers hanging on their extension stops)
     # force scale of each contact: the plunger's weight, for the platform too,
     # so that the smoothed contact's far field (scale * w_p / gap) stays a small
     # fraction of the plunger's weight and the touchdown is short and inelastic
@@ -333,7 +337,6 @@ def build_model(structure: ModelStructure) -> LandingModel:
     # decelerated the plunger over centimetres and cut the touchdown peak by 12 %)
     weight = (m2 * g, m3 * g)
     attach0 = (zB0, zC0)
-    law = ISOLATOR_LAWS[structure.damping_law]
     lam0, delta0 = [], []
     for i in range(2):
         gap0 = z_plat - attach0[i]
@@ -351,13 +354,22 @@ def build_model(structure: ModelStructure) -> LandingModel:
     e0 = smooth_max0_inverse(F_r0, K_r0 * P["w_r"]) / K_r0
     x0 = ca.vertcat(0, P["theta0"], z_plat - (zB0 - delta0[0]), z_plat - (zC0 - delta0[1]), 0, 0, 0, 0)
     z0 = ca.vertcat(lam0[0] / weight[0], lam0[1] / weight[1])
+    return x0, z0, e0
 
-    # -- forces
-    u = zf + s
-    du = dzf + v
-    e = e0 + z1 - (u - zf0)
+
+def _forces(structure: ModelStructure, sym: _Symbols, inputs: _Inputs, geometry: BodyGeometry, e0: Any) -> _Forces:
+    P, x, z = sym.P, sym.x, sym.z
+    q, qd = x[:4], x[4:]
+    zB, zC = geometry.attach
+    vB, vC = ca.jtimes(zB, q, qd), ca.jtimes(zC, q, qd)
+    z_plat = geometry.z_platform
+    weight = (P["m2"] * P["g"], P["m3"] * P["g"])
+
+    u = inputs.zf + inputs.s
+    du = inputs.dzf + inputs.v
+    e = e0 + q[0] - (u - inputs.zf0)
     de = qd[0] - du
-    F_r = one_sided_kelvin_voigt(e, de, K_r, P["C_r"], P["w_r"])
+    F_r = one_sided_kelvin_voigt(e, de, inputs.K_r, P["C_r"], P["w_r"])
 
     lam = [weight[0] * z[0], weight[1] * z[1]]
     gap = [q[2], q[3]]
@@ -367,91 +379,122 @@ def build_model(structure: ModelStructure) -> LandingModel:
     attach, attach_v = (zB, zC), (vB, vC)
     delta = [attach[i] - plunger[i] for i in range(2)]
     ddelta = [attach_v[i] - plunger_v[i] for i in range(2)]
-    F_iso = [law(delta[i], ddelta[i], P["K"], P["C"], P["w_v"], structure.one_way_damper) for i in range(2)]
+    law = ISOLATOR_LAWS[structure.damping_law]
+    F_iso = [
+        law.force(delta[i], ddelta[i], P["K"], P["C"], P["w_v"], structure.one_way_damper, sym.params.law)
+        for i in range(2)
+    ]
     F_es = [one_sided_kelvin_voigt(delta[i] - P["S"], ddelta[i], P["k_es"], P["c_es"], P["w_es"]) for i in range(2)]
     # extension stop: a bumper that the plunger hangs on (penetration -delta); it pulls the plunger up
     mu = [one_sided_kelvin_voigt(-delta[i], -ddelta[i], P["k_ex"], P["c_ex"], P["w_es"]) for i in range(2)]
     N = [F_iso[i] + F_es[i] - mu[i] for i in range(2)]
+    return _Forces(geometry, attach_v, e, du, F_r, lam, gap, gap_rate, plunger, delta, ddelta, F_iso, F_es, mu, N)
 
-    # -- equations of motion of the body
-    M, rhs, _ = body_equations(structure.variant, P, q, qd, geometry, F_r, N)
+
+def _equations(structure: ModelStructure, sym: _Symbols, forces: _Forces) -> tuple[Any, Any, Any]:
+    """``(ode, alg, qdd)``: the equations of motion and the smoothed platform complementarities."""
+    P, x, z = sym.P, sym.x, sym.z
+    q, qd = x[:4], x[4:]
+    m2, m3, g = P["m2"], P["m3"], P["g"]
+    M, rhs, _ = body_equations(structure.variant, P, q, qd, forces.geometry, forces.F_r, forces.N)
     det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
     acc_body = ca.vertcat(M[1, 1] * rhs[0] - M[0, 1] * rhs[1], -M[1, 0] * rhs[0] + M[0, 0] * rhs[1]) / det
     # plunger: m_i d2p_i/dt2 = m_i g + N_i - lam_i, and d2g_i/dt2 = -d2p_i/dt2
+    N, lam = forces.N, forces.lam
     acc_gap = -ca.vertcat((m2 * g + N[0] - lam[0]) / m2, (m3 * g + N[1] - lam[1]) / m3)
     qdd = ca.vertcat(acc_body, acc_gap)
     ode = ca.vertcat(qd, qdd)
-
     tau = P["tau"]
+    gap, gap_rate = forces.gap, forces.gap_rate
     alg = ca.vertcat(
         fischer_burmeister((gap[0] + tau * gap_rate[0]) / P["w_p"], z[0]),
         fischer_burmeister((gap[1] + tau * gap_rate[1]) / P["w_p"], z[1]),
     )
-    # the geometry and input helpers rebuild sin/cos of the tilt and of the wave
-    # wherever they are used, and SX does not merge equal subexpressions by
-    # itself: merged, the residual has 4 sines and 3 cosines instead of 14 and
-    # 12 (measured: 402 -> 350 instructions, 1.23 -> 0.81 us per evaluation)
-    ode, alg = ca.cse([ode, alg])
+    return ode, alg, qdd
 
-    # -- outputs
-    vG_ = ca.jtimes(zG, q, qd)
-    a_G = ca.jtimes(vG_, q, qd) + ca.jtimes(vG_, qd, qdd)
-    T_all = 0.5 * m1 * (vG_**2 + (R * ca.cos(th) * qd[1]) ** 2) + 0.5 * I_G * qd[1] ** 2
-    T_all += 0.5 * m2 * qd[2] ** 2 + 0.5 * m3 * qd[3] ** 2
+
+def _outputs(sym: _Symbols, inputs: _Inputs, forces: _Forces, qdd: Any) -> dict[str, Any]:
+    """:data:`OUTPUT_NAMES`, with the potentials of the smoothed force laws."""
+    P, x = sym.P, sym.x
+    q, qd = x[:4], x[4:]
+    g, m1, m2, m3 = P["g"], P["m1"], P["m2"], P["m3"]
+    weight = (m2 * g, m3 * g)
+    f = forces
     # potentials of the conservative limits (no damping, tau = 0): energy tests
-    V = -g * (m1 * zG + m2 * plunger[0] + m3 * plunger[1])
-    V += K_r * smooth_max0_integral(e, P["w_r"])
+    V = -g * (m1 * f.geometry.z_G + m2 * f.plunger[0] + m3 * f.plunger[1])
+    V += inputs.K_r * smooth_max0_integral(f.e, P["w_r"])
     for i in range(2):
-        V += 0.5 * P["K"] * delta[i] ** 2
-        V += P["k_es"] * smooth_max0_integral(delta[i] - P["S"], P["w_es"])
-        V += P["k_ex"] * smooth_max0_integral(-delta[i], P["w_es"])
-        V += -weight[i] * P["w_p"] * ca.log(gap[i] / P["w_p"])
-    supply = -F_r * du + dK_r * smooth_max0_integral(e, P["w_r"])
-    zG0 = body_geometry(P, 0, P["theta0"]).z_G
-    out_expr = {
-        "a_G": a_G,
-        "v_G": vG_,
-        "z_G": zG - zG0,
-        "theta_rate": qd[1],
-        "theta_ddot": qdd[1],
-        "delta": ca.vertcat(*delta),
-        "delta_rate": ca.vertcat(*ddelta),
-        "isolator_force": ca.vertcat(*F_iso),
-        "endstop_force": ca.vertcat(*F_es),
-        "extension_force": ca.vertcat(*mu),
-        "platform_force": ca.vertcat(*lam),
-        "gap": ca.vertcat(*gap),
-        "attach_velocity": ca.vertcat(vB, vC),
-        "rope_tension": F_r,
-        "rope_elongation": e,
-        "rope_stiffness": K_r,
-        "heave": zf,
-        "payout": s,
-        "release_velocity": v,
-        "kinetic_energy": T_all,
-        "potential_energy": V,
-        "supply_power": supply,
-    }
-    assert tuple(out_expr) == OUTPUT_NAMES
-    outputs = ca.Function(
-        "landing_outputs", [t, x, z, p], ca.cse(list(out_expr.values())), ["t", "x", "z", "p"], list(out_expr)
+        V += 0.5 * P["K"] * f.delta[i] ** 2
+        V += P["k_es"] * smooth_max0_integral(f.delta[i] - P["S"], P["w_es"])
+        V += P["k_ex"] * smooth_max0_integral(-f.delta[i], P["w_es"])
+        V += -weight[i] * P["w_p"] * ca.log(f.gap[i] / P["w_p"])
+    supply = -f.F_r * f.du + inputs.dK_r * smooth_max0_integral(f.e, P["w_r"])
+    return output_table(
+        P,
+        q,
+        qd,
+        qdd,
+        f.geometry,
+        delta=f.delta,
+        delta_rate=f.ddelta,
+        isolator_force=f.F_iso,
+        endstop_force=f.F_es,
+        extension_force=f.mu,
+        platform_force=f.lam,
+        gap=f.gap,
+        attach_velocity=f.attach_v,
+        rope_tension=f.F_r,
+        rope_elongation=f.e,
+        rope_stiffness=inputs.K_r,
+        heave=inputs.zf,
+        payout=inputs.s,
+        release_velocity=inputs.v,
+        potential_energy=V,
+        supply_power=supply,
     )
-    initial_state = ca.Function("landing_initial_state", [p], [x0, z0], ["p"], ["x0", "z0"])
 
-    # explicit elimination of the contacts: FB(a, b) = 0 <=> b = 1 / a (a > 0)
+
+def _explicit_ode(sym: _Symbols, forces: _Forces, ode: Any) -> ca.Function:
+    """The ODE with the contact forces eliminated: ``FB(a, b) = 0 <=> b = 1 / a`` (a > 0)."""
+    P = sym.P
+    tau = P["tau"]
+    gap, gap_rate = forces.gap, forces.gap_rate
     a_args = ca.vertcat(
         (gap[0] + tau * gap_rate[0]) / P["w_p"],
         (gap[1] + tau * gap_rate[1]) / P["w_p"],
     )
     z_explicit = 1.0 / a_args
-    ode_explicit = ca.substitute(ode, z, z_explicit)
-    ode_explicit = ca.substitute(ode_explicit, z, z_explicit)  # a_args depend on x only
-    explicit_ode = ca.Function("landing_ode", [t, x, p], [ode_explicit], ["t", "x", "p"], ["xdot"])
+    ode_explicit = ca.substitute(ode, sym.z, z_explicit)
+    ode_explicit = ca.substitute(ode_explicit, sym.z, z_explicit)  # a_args depend on x only
+    return ca.Function("landing_ode", [sym.t, sym.x, sym.p], [ode_explicit], ["t", "x", "p"], ["xdot"])
 
+
+@functools.lru_cache(maxsize=32)
+def build_model(structure: ModelStructure) -> LandingModel:
+    """Build (once per structure) the CasADi landing DAE."""
+    sym = _symbols(structure)
+    P, x = sym.P, sym.x
+    geometry = body_geometry(P, x[0], x[1])
+    inputs = _inputs(structure, sym)
+    x0, z0, e0 = _initial_state(sym, geometry, inputs.K_r0)
+    forces = _forces(structure, sym, inputs, geometry, e0)
+    ode, alg, qdd = _equations(structure, sym, forces)
+    out_expr = _outputs(sym, inputs, forces, qdd)
+    # the geometry and input helpers rebuild sin/cos of the tilt and of the wave
+    # wherever they are used, and SX does not merge equal subexpressions by
+    # itself: merged, the residual has 4 sines and 3 cosines instead of 14 and
+    # 12 (measured: 402 -> 350 instructions, 1.23 -> 0.81 us per evaluation)
+    ode, alg = ca.cse([ode, alg])
+    explicit_ode = _explicit_ode(sym, forces, ode)
+    t, z, p = sym.t, sym.z, sym.p
+    outputs = ca.Function(
+        "landing_outputs", [t, x, z, p], ca.cse(list(out_expr.values())), ["t", "x", "z", "p"], list(out_expr)
+    )
+    initial_state = ca.Function("landing_initial_state", [p], [x0, z0], ["p"], ["x0", "z0"])
     dae = {"t": t, "x": x, "z": z, "p": p, "ode": ode, "alg": alg}
     return LandingModel(
         structure=structure,
-        parameter_names=names,
+        parameter_names=parameter_names(structure),
         dae=dae,
         initial_state=initial_state,
         outputs=outputs,

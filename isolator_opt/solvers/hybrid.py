@@ -138,10 +138,12 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import Radau
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 from ..errors import SolverError
+from ..physics.kinematics import body_equations, body_geometry, rope_stiffness
 from ..physics.laws import ISOLATOR_LAWS
-from ..physics.model import OUTPUT_NAMES, ModelStructure, body_equations, body_geometry, build_model, rope_stiffness
+from ..physics.model import ModelStructure, build_model, parameter_names, split_parameters
+from ..physics.outputs import output_table
 from .casadi_tools import BufferedFunction, output_grid
 from .results import ISOLATORS, LandingResult, compute_metrics
 
@@ -191,38 +193,36 @@ class _Functions:
 
 @functools.lru_cache(maxsize=16)
 def _hybrid_functions(structure: ModelStructure) -> _Functions:
-    """CasADi pieces of the rigid-contact equations (same kinematics and forces as model.py).
+    """CasADi pieces of the rigid-contact equations (the smooth model's kinematics, inputs and force laws).
 
     ``dynamics(t, x, p)``: ``M`` (4x4), ``F`` (4), ``J``, ``G`` (6x4),
     ``Jdqd = J' q'`` (6), ``phi``, ``phidot`` (6), rope elongation ``e`` and
     rope law ``K_r e + C_r e'`` (before clipping).
-    ``outputs(t, x, qdd, lam, p)``: :data:`isolator_opt.model.OUTPUT_NAMES`.
+    ``outputs(t, x, qdd, lam, p)``: :data:`isolator_opt.physics.outputs.OUTPUT_NAMES`.
     """
-    names = build_model(structure).parameter_names
     heave, payout = structure.heave, structure.payout
-    n_phys = len(names) - heave.n_params - payout.n_params
+    n_p = len(parameter_names(structure))
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", len(names))
-    P = {n: p[i] for i, n in enumerate(names[:n_phys])}
-    p_heave = p[n_phys : n_phys + heave.n_params]
-    p_payout = p[n_phys + heave.n_params :]
-    m1, I_G, R, g = P["m1"], P["I_G"], P["R"], P["g"]
+    p = ca.SX.sym("p", n_p)
+    params = split_parameters(structure, p)
+    P = params.physical
+    m1, g = P["m1"], P["g"]
     masses = (P["m2"], P["m3"])
     q, qd = x[:4], x[4:]
     th = q[1]
     geometry = body_geometry(P, q[0], th)
-    zG, attach, z_plat = geometry.z_G, geometry.attach, geometry.z_platform
+    attach, z_plat = geometry.attach, geometry.z_platform
     plunger = (q[2], q[3])
     delta = [attach[i] - plunger[i] for i in range(2)]
     ddelta = [ca.jtimes(delta[i], q, qd) for i in range(2)]
     attach_v = [ca.jtimes(attach[i], q, qd) for i in range(2)]
 
-    # -- inputs and rope (MODEL.md: e = r0 + z1 - (u(t) - u(0)), r0 = W / K_r(0))
-    zf, dzf, _ = heave.expressions(t, p_heave)
-    zf0, _, _ = heave.expressions(0.0, p_heave)
-    s, v = payout.expressions(t, p_payout, (zf - zf0, dzf))
-    K_r, dK_r, K_r0 = rope_stiffness(structure, P, s, v)
+    # -- inputs and rope (e = r0 + z1 - (u(t) - u(0)), r0 = W / K_r(0), docs/model.md)
+    zf, dzf, _ = heave.expressions(t, params.heave)
+    zf0, _, _ = heave.expressions(0.0, params.heave)
+    s, v = payout.expressions(t, params.payout, (zf - zf0, dzf))
+    K_r, dK_r, K_r0 = rope_stiffness(structure.length_dependent_stiffness, P, s, v)
     r0 = (m1 + masses[0] + masses[1]) * g / K_r0
     du = dzf + v
     e = r0 + q[0] - (zf + s - zf0)
@@ -231,7 +231,7 @@ def _hybrid_functions(structure: ModelStructure) -> _Functions:
     F_r = ca.if_else(e >= 0, ca.fmax(rope_law, 0), 0)
 
     law = ISOLATOR_LAWS[structure.damping_law]
-    N = [law(delta[i], ddelta[i], P["K"], P["C"], 0.0, structure.one_way_damper) for i in range(2)]
+    N = [law.force(delta[i], ddelta[i], P["K"], P["C"], 0.0, structure.one_way_damper, params.law) for i in range(2)]
 
     # -- body equations; plungers: m_i p_i'' = m_i g + N_i (+ constraint forces)
     M_body, F_body, arms = body_equations(structure.variant, P, q, qd, geometry, F_r, N)
@@ -259,42 +259,35 @@ def _hybrid_functions(structure: ModelStructure) -> _Functions:
         ["M", "F", "J", "G", "Jdqd", "phi", "phidot", "e", "de", "rope_law"],
     )
 
-    # -- outputs (as model.py's, with the multipliers as the contact forces)
+    # -- outputs (the one table of both simulators, with the multipliers as the contact forces)
     qdd = ca.SX.sym("qdd", 4)
     lam = ca.SX.sym("lam", 6)
-    vG_ = ca.jtimes(zG, q, qd)
-    a_G = ca.jtimes(vG_, q, qd) + ca.jtimes(vG_, qd, qdd)
-    T_all = 0.5 * m1 * (vG_**2 + (R * ca.cos(th) * qd[1]) ** 2) + 0.5 * I_G * qd[1] ** 2
-    T_all += 0.5 * masses[0] * qd[2] ** 2 + 0.5 * masses[1] * qd[3] ** 2
     e_pos = ca.fmax(e, 0)
-    V = -g * (m1 * zG + masses[0] * plunger[0] + masses[1] * plunger[1]) + 0.5 * K_r * e_pos**2
+    V = -g * (m1 * geometry.z_G + masses[0] * plunger[0] + masses[1] * plunger[1]) + 0.5 * K_r * e_pos**2
     V += 0.5 * P["K"] * (delta[0] ** 2 + delta[1] ** 2)
-    zG0 = body_geometry(P, 0, P["theta0"]).z_G
-    out_expr = {
-        "a_G": a_G,
-        "v_G": vG_,
-        "z_G": zG - zG0,
-        "theta_rate": qd[1],
-        "theta_ddot": qdd[1],
-        "delta": ca.vertcat(*delta),
-        "delta_rate": ca.vertcat(*ddelta),
-        "isolator_force": ca.vertcat(*N),
-        "endstop_force": lam[4:6],
-        "extension_force": lam[2:4],
-        "platform_force": lam[0:2],
-        "gap": phi[0:2],
-        "attach_velocity": ca.vertcat(*attach_v),
-        "rope_tension": F_r,
-        "rope_elongation": e,
-        "rope_stiffness": K_r,
-        "heave": zf,
-        "payout": s,
-        "release_velocity": v,
-        "kinetic_energy": T_all,
-        "potential_energy": V,
-        "supply_power": -F_r * du + 0.5 * dK_r * e_pos**2,
-    }
-    assert tuple(out_expr) == OUTPUT_NAMES
+    out_expr = output_table(
+        P,
+        q,
+        qd,
+        qdd,
+        geometry,
+        delta=delta,
+        delta_rate=ddelta,
+        isolator_force=N,
+        endstop_force=lam[4:6],
+        extension_force=lam[2:4],
+        platform_force=lam[0:2],
+        gap=phi[0:2],
+        attach_velocity=attach_v,
+        rope_tension=F_r,
+        rope_elongation=e,
+        rope_stiffness=K_r,
+        heave=zf,
+        payout=s,
+        release_velocity=v,
+        potential_energy=V,
+        supply_power=-F_r * du + 0.5 * dK_r * e_pos**2,
+    )
     outputs = ca.Function(
         "hybrid_outputs",
         [t, x, qdd, lam, p],

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import GRAVITY, Problem
+from ..config import GRAVITY, Problem
 
 CONTACT_FRACTION = 0.5
 REST_SPEED = 1e-3

@@ -17,7 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..config.parameters import Problem, Solver
+from ..config import Problem, Solver
 from ..errors import SolverError
 from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
 from .casadi_tools import (

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..config.parameters import Problem
+from ..config import Problem
 from ..solvers.simulate import simulate
 
 DEFAULT_FACTORS = (2.0, 1.0, 0.5, 0.25)

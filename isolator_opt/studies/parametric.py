@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import Problem
+from ..config import Problem
 from .sweep import metric_grid, run_sweep, sea_grid, sweep_settings
 
 LAWS = ("linear", "quadratic")

@@ -23,8 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from ..config.parameters import Problem
+from ..config import Problem
 from ..errors import SolverError
+from ..physics.inputs import SinusoidSea
 from ..solvers.simulate import simulate
 
 
@@ -134,6 +135,7 @@ def sea_grid(base: Problem, amplitudes: Sequence[float], frequencies: Sequence[f
     out = []
     for amplitude in amplitudes:
         for frequency in frequencies:
-            sea = replace(base.sea, kind="sinusoid", amplitude=float(amplitude), frequency=float(frequency))
+            phase = base.sea.phase if isinstance(base.sea, SinusoidSea) else 0.0
+            sea = SinusoidSea(amplitude=float(amplitude), frequency=float(frequency), phase=phase)
             out.append(replace(base, sea=sea))
     return out

@@ -1,10 +1,12 @@
-"""Typed, validated parameters of a landing problem (SI units throughout).
+"""The physical and numerical sections of a landing problem (SI units throughout).
 
-Each section of a problem file maps one to one onto a frozen dataclass below;
-each field carries its unit, a one-line meaning and the check its value must
-pass in ``field(metadata=...)``, so that the problem-file loader
-(:mod:`isolator_opt.problem`) can reject unknown keys, wrong types and
-non-physical values with a message that names the key and what is allowed.
+Each section of a problem file maps one to one onto a frozen dataclass here
+(the crane-tip motion ``[sea]`` and the payout ``[payout]`` are chosen by
+kind from :mod:`isolator_opt.physics.inputs`); each field carries its unit,
+a one-line meaning and the check its value must pass (see
+:func:`isolator_opt.config.fields.spec`). A section may define
+``validate(fail)`` for rules between its fields; the problem-file loader
+calls it after every field has passed its own check.
 
 Sign convention (the paper's): ``z`` is vertical and positive downward, a
 negative acceleration is an upward (decelerating) acceleration.
@@ -12,39 +14,15 @@ negative acceleration is an upward (decelerating) acceleration.
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
-GRAVITY = 9.80665
-"""Standard gravity, m/s2."""
-
-M_PER_MIN = 1.0 / 60.0
-"""One metre per minute in m/s."""
-
-DAMPING_LAWS = ("linear", "quadratic")
-"""Isolator damping laws the model knows (see :mod:`isolator_opt.isolator_laws`)."""
+from ..physics.inputs.base import Fail
+from ..physics.laws import ISOLATOR_LAWS, law_names
+from .fields import NumberTable, RangeTable, check_value, spec
+from .units import GRAVITY
 
 MODEL_VARIANTS = ("derived", "paper")
-SEA_KINDS = ("sinusoid", "harmonics", "calm")
-PAYOUT_KINDS = ("constant", "schedule")
 OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
-
-
-def spec(unit: str, doc: str, check: str | tuple[str, ...] | None = None, default: Any = dataclasses.MISSING, **kw):
-    """Dataclass field with its unit, meaning and value check in the metadata.
-
-    ``check`` is one of ``"positive"``, ``"nonnegative"``, ``"integer>=1"``,
-    ``"finite"``, ``"positive list"``, ``"nonnegative list"``, ``"finite list"``,
-    ``"increasing list"``, or a tuple of allowed strings.
-    """
-    meta = {"unit": unit, "doc": doc, "check": check}
-    if default is dataclasses.MISSING and "default_factory" not in kw:
-        return field(metadata=meta, **kw)
-    if "default_factory" in kw:
-        return field(metadata=meta, **kw)
-    return field(default=default, metadata=meta, **kw)
 
 
 @dataclass(frozen=True)
@@ -65,9 +43,15 @@ class Isolator:
 
     stiffness: float = spec("N/m", "K: spring stiffness of one isolator", "nonnegative", 2e6)
     damping: float = spec(
-        "N s/m (linear) or N s2/m2 (quadratic)", "C: damping coefficient of one isolator", "nonnegative", 5e6
+        "the law's (N s/m linear, N s2/m2 quadratic)", "C: damping coefficient of one isolator", "nonnegative", 5e6
     )
-    damping_law: str = spec("-", "damping law of the hydraulic damper", DAMPING_LAWS, "quadratic")
+    damping_law: str = spec("-", "damping law of the hydraulic damper", law_names, "quadratic")
+    law_parameters: NumberTable = spec(
+        "the parameter's",
+        "extra parameters of the damping law, e.g. { knee_velocity = 0.3 } (the built-in laws have none)",
+        None,
+        (),
+    )
     one_way_damper: bool = spec("-", "damper acts in compression only (default: two-way)", None, False)
     stroke: float = spec("m", "S: usable stroke of the isolator", "positive", 1.0)
     plunger_mass_b: float = spec("kg", "m2: mass of the plunger at B", "positive", 10e3)
@@ -78,6 +62,25 @@ class Isolator:
         "N/m", "stiffness of the extension-stop bumper that carries the hanging plunger", "positive", 1e8
     )
     extension_stop_damping: float = spec("N s/m", "damping of the extension-stop bumper", "nonnegative", 2e6)
+
+    def law_parameter_values(self) -> dict[str, float]:
+        """The damping law's extra parameters, SI: those given in ``law_parameters``, else the law's defaults."""
+        given = dict(self.law_parameters)
+        return {q.name: float(given.get(q.name, q.default)) for q in ISOLATOR_LAWS[self.damping_law].parameters}
+
+    def validate(self, fail: Fail) -> None:
+        """``law_parameters`` names parameters of ``damping_law``, each within its range."""
+        law = ISOLATOR_LAWS.get(self.damping_law)
+        if law is None:
+            return  # the choice check reports it
+        names = [q.name for q in law.parameters]
+        for name, value in self.law_parameters:
+            if name not in names:
+                allowed = ", ".join(names) if names else f"none: the {law.name} law has no parameters"
+                fail("law_parameters", f"has {name!r}, not a parameter of the {law.name} law", allowed)
+            problem = check_value(law.parameter(name).check, value)
+            if problem is not None:
+                fail("law_parameters", f"{name} must be {problem}, got {value!r}", problem)
 
 
 @dataclass(frozen=True)
@@ -99,62 +102,6 @@ class Platform:
     """The fixed installation platform."""
 
     initial_clearance: float = spec("m", "H0: gap under the lowest plunger at t = 0", "positive", 1.0)
-
-
-@dataclass(frozen=True)
-class Sea:
-    """Vertical crane-tip motion z_f(t) (positive down).
-
-    ``sinusoid``: ``amplitude * sin(2 pi frequency t + phase)`` (the paper's Eq. 1);
-    ``harmonics``: the sum of such components (lists of equal length);
-    ``calm``: no motion.
-    """
-
-    kind: str = spec("-", "crane-tip motion model", SEA_KINDS, "sinusoid")
-    amplitude: float = spec("m", "heave amplitude A (sinusoid)", "nonnegative", 0.3)
-    frequency: float = spec("Hz", "heave frequency f (sinusoid)", "positive", 0.1)
-    phase: float = spec("rad", "heave phase phi (sinusoid)", "finite", 0.0)
-    amplitudes: tuple[float, ...] = spec("m", "component amplitudes (harmonics)", "nonnegative list", ())
-    frequencies: tuple[float, ...] = spec("Hz", "component frequencies (harmonics)", "positive list", ())
-    phases: tuple[float, ...] = spec("rad", "component phases (harmonics)", "finite list", ())
-
-    def components(self) -> tuple[tuple[float, float, float], ...]:
-        """The motion as (amplitude m, frequency Hz, phase rad) components."""
-        if self.kind == "calm":
-            return ()
-        if self.kind == "sinusoid":
-            return ((self.amplitude, self.frequency, self.phase),)
-        return tuple(zip(self.amplitudes, self.frequencies, self.phases, strict=True))
-
-
-@dataclass(frozen=True)
-class Payout:
-    """Winch payout s(t), whose rate is the release velocity v(t) (m/s).
-
-    ``constant``: ``v = release_velocity`` from t = 0 (the paper), optionally
-    reached by a linear ramp over ``ramp_time``;
-    ``schedule``: v piecewise linear through ``(times[k], velocities[k])``,
-    held constant after the last node. With either kind,
-    ``heave_feedback_gain * dz_f/dt`` is added to v (a winch that reacts to
-    the measured crane-tip motion).
-    """
-
-    kind: str = spec("-", "payout model", PAYOUT_KINDS, "constant")
-    release_velocity: float = spec("m/s", "constant release velocity v0", "nonnegative", 4.0 * M_PER_MIN)
-    ramp_time: float = spec("s", "duration of the linear start ramp (0: abrupt, as the paper)", "nonnegative", 0.0)
-    times: tuple[float, ...] = spec("s", "schedule node times, from 0, increasing", "increasing list", ())
-    velocities: tuple[float, ...] = spec("m/s", "schedule node release velocities", "nonnegative list", ())
-    heave_feedback_gain: float = spec(
-        "-", "k in v = v_sched + k dz_f/dt: feedback of the measured crane-tip heave rate (0: open loop)", "finite", 0.0
-    )
-
-    def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """The payout as piecewise-linear velocity nodes (times s, velocities m/s)."""
-        if self.kind == "schedule":
-            return tuple(self.times), tuple(self.velocities)
-        if self.ramp_time > 0.0:
-            return (0.0, self.ramp_time), (0.0, self.release_velocity)
-        return (0.0,), (self.release_velocity,)
 
 
 @dataclass(frozen=True)
@@ -227,6 +174,15 @@ class Solver:
     )
     jit: bool = spec("-", "compile the DAE to C before integrating (needs a C compiler)", None, False)
 
+    def validate(self, fail: Fail) -> None:
+        """The output grid has at least one interval."""
+        if not self.output_interval < self.duration:
+            fail(
+                "output_interval",
+                f"must be < solver.duration ({self.duration!r} s), got {self.output_interval!r}",
+                "a number < solver.duration",
+            )
+
 
 @dataclass(frozen=True)
 class Optimize:
@@ -246,14 +202,17 @@ class Optimize:
 
     kind: str = spec("-", "what to design", OPTIMIZE_KINDS, "size_isolator")
     damping_laws: tuple[str, ...] = spec(
-        "-", "damping laws to design for (each solved, the best reported)", DAMPING_LAWS, ("linear", "quadratic")
+        "-", "damping laws to design for (each solved, the best reported)", law_names, ("linear", "quadratic")
     )
     stiffness_min: float = spec("N/m", "lower bound on the isolator stiffness K", "positive", 2e5)
     stiffness_max: float = spec("N/m", "upper bound on the isolator stiffness K", "positive", 2e7)
-    damping_linear_min: float = spec("N s/m", "lower bound on C for the linear law", "positive", 1e4)
-    damping_linear_max: float = spec("N s/m", "upper bound on C for the linear law", "positive", 2e7)
-    damping_quadratic_min: float = spec("N s2/m2", "lower bound on C for the quadratic law", "positive", 1e4)
-    damping_quadratic_max: float = spec("N s2/m2", "upper bound on C for the quadratic law", "positive", 5e7)
+    damping_bounds: RangeTable = spec(
+        "the law's",
+        "bounds [low, high] on C per damping law, e.g. { linear = [1e4, 2e7] }; a law not listed keeps its own"
+        " default bounds (isolator-opt laws)",
+        "positive ranges",
+        (),
+    )
     stroke_margin: float = spec("m", "stroke to keep unused: compression <= stroke - margin", "nonnegative", 0.1)
     accel_limit: float = spec("m/s2", "limit on |a_G| over the whole run (0.5 g)", "positive", 0.5 * GRAVITY)
     rest_speed: float = spec(
@@ -309,6 +268,19 @@ class Optimize:
         True,
     )
 
+    def damping_range(self, law: str) -> tuple[float, float]:
+        """Bounds on C for ``law`` (its unit): from ``damping_bounds``, else the law's default bounds."""
+        for name, low, high in self.damping_bounds:
+            if name == law:
+                return low, high
+        return ISOLATOR_LAWS[law].damping_bounds
+
+    def validate(self, fail: Fail) -> None:
+        """``damping_bounds`` names registered laws."""
+        for name, _, _ in self.damping_bounds:
+            if name not in ISOLATOR_LAWS:
+                fail("damping_bounds", f"has {name!r}, not a damping law", ", ".join(law_names()))
+
 
 @dataclass(frozen=True)
 class Model:
@@ -317,76 +289,3 @@ class Model:
     variant: str = spec("-", "derived (exact Lagrangian) or paper (Eq. 3, 4, 15 as printed)", MODEL_VARIANTS, "derived")
 
 
-@dataclass(frozen=True)
-class Problem:
-    """A whole landing problem: one section per physical part plus solver settings."""
-
-    equipment: Equipment = field(default_factory=Equipment)
-    isolator: Isolator = field(default_factory=Isolator)
-    rope: Rope = field(default_factory=Rope)
-    platform: Platform = field(default_factory=Platform)
-    sea: Sea = field(default_factory=Sea)
-    payout: Payout = field(default_factory=Payout)
-    smoothing: Smoothing = field(default_factory=Smoothing)
-    solver: Solver = field(default_factory=Solver)
-    model: Model = field(default_factory=Model)
-    optimize: Optimize = field(default_factory=Optimize)
-
-    def replace(self, **sections: dict[str, Any]) -> Problem:
-        """A copy with fields of sections replaced, e.g. ``replace(isolator={"stiffness": 2e5})``."""
-        changes = {}
-        for name, values in sections.items():
-            changes[name] = dataclasses.replace(getattr(self, name), **values)
-        return dataclasses.replace(self, **changes)
-
-    def to_dict(self) -> dict[str, dict[str, Any]]:
-        """The fully resolved parameter set, SI, as plain JSON-able data."""
-        out: dict[str, dict[str, Any]] = {}
-        for f in dataclasses.fields(self):
-            section = getattr(self, f.name)
-            out[f.name] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(section).items()}
-        return out
-
-    @property
-    def total_mass(self) -> float:
-        """Equipment plus both plungers, kg."""
-        return self.equipment.mass + self.isolator.plunger_mass_b + self.isolator.plunger_mass_c
-
-    @property
-    def plunger_weights(self) -> tuple[float, float]:
-        """Weights of the plungers at B and C, N."""
-        return (self.isolator.plunger_mass_b * GRAVITY, self.isolator.plunger_mass_c * GRAVITY)
-
-    @property
-    def rope_stiffness_initial(self) -> float:
-        """Rope stiffness n E A / l_R0 at t = 0, N/m."""
-        r = self.rope
-        return r.falls * r.youngs_modulus * r.metallic_area / r.initial_length
-
-
-def check_value(check: str | tuple[str, ...] | None, value: Any) -> str | None:
-    """Return what is wrong with ``value`` under ``check``, or None if it passes."""
-    if check is None:
-        return None
-    if isinstance(check, tuple):
-        allowed = ", ".join(repr(c) for c in check)
-        if isinstance(value, tuple):  # a list of names
-            return None if value and all(v in check for v in value) else f"a non-empty list of {allowed}"
-        return None if value in check else f"one of {allowed}"
-    if check.endswith("list"):
-        inner = check.removesuffix(" list")
-        for v in value:
-            if check_value(inner if inner != "increasing" else "finite", v) is not None:
-                return f"a list of {inner} numbers"
-        if inner == "increasing" and any(b <= a for a, b in zip(value, value[1:])):
-            return "a strictly increasing list"
-        return None
-    if check == "integer>=1":
-        return None if value >= 1 else "an integer >= 1"
-    if not math.isfinite(value):
-        return "a finite number"
-    if check == "positive" and not value > 0:
-        return "a number > 0"
-    if check == "nonnegative" and not value >= 0:
-        return "a number >= 0"
-    return None

@@ -1,0 +1,103 @@
+"""A whole landing problem: one section per physical part plus solver settings (SI units).
+
+``sea`` and ``payout`` are the sections chosen by kind: each holds a section
+class of :data:`isolator_opt.physics.inputs.SEA_KINDS` or
+:data:`~isolator_opt.physics.inputs.PAYOUT_KINDS` (:data:`KIND_SECTIONS`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ProblemError
+from ..physics.inputs import PAYOUT_KINDS, SEA_KINDS, ConstantPayout, HeaveInput, PayoutInput, SinusoidSea
+from .fields import section_dict
+from .sections import Equipment, Isolator, Model, Optimize, Platform, Rope, Smoothing, Solver
+from .units import GRAVITY
+
+KIND_SECTIONS: dict[str, tuple[Mapping[str, type], str]] = {
+    "sea": (SEA_KINDS, "crane-tip motion model"),
+    "payout": (PAYOUT_KINDS, "payout model"),
+}
+"""Sections whose class is chosen by their ``kind`` key: the registry of kinds and what ``kind`` means."""
+
+REPLACE_SOURCE = "<Problem.replace>"
+"""The ``source`` of errors in :meth:`Problem.replace`."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A whole landing problem: one section per physical part plus solver settings."""
+
+    equipment: Equipment = field(default_factory=Equipment)
+    isolator: Isolator = field(default_factory=Isolator)
+    rope: Rope = field(default_factory=Rope)
+    platform: Platform = field(default_factory=Platform)
+    sea: HeaveInput = field(default_factory=SinusoidSea)
+    payout: PayoutInput = field(default_factory=ConstantPayout)
+    smoothing: Smoothing = field(default_factory=Smoothing)
+    solver: Solver = field(default_factory=Solver)
+    model: Model = field(default_factory=Model)
+    optimize: Optimize = field(default_factory=Optimize)
+
+    def replace(self, **sections: Mapping[str, Any]) -> Problem:
+        """A copy with fields of sections replaced, e.g. ``replace(isolator={"stiffness": 2e5})``.
+
+        A ``kind`` in the values of ``sea`` or ``payout`` switches the
+        section's class; the fields the two kinds share keep their values
+        unless given (``replace(payout={"kind": "schedule", "times": ...,
+        "velocities": ...})`` keeps the heave feedback gain).
+
+        Raises
+        ------
+        ProblemError
+            For a section or key the section (its kind) does not have.
+        """
+        changes = {}
+        section_names = [f.name for f in dataclasses.fields(self)]
+        for name, given in sections.items():
+            if name not in section_names:
+                raise ProblemError(REPLACE_SOURCE, name, "unknown section", ", ".join(section_names))
+            current = getattr(self, name)
+            values = dict(given)
+            cls = type(current)
+            if name in KIND_SECTIONS and "kind" in values:
+                kind = values.pop("kind")
+                kinds = KIND_SECTIONS[name][0]
+                if kind not in kinds:
+                    raise ProblemError(REPLACE_SOURCE, f"{name}.kind", f"unknown kind {kind!r}", ", ".join(kinds))
+                cls = kinds[kind]
+            names = {f.name for f in dataclasses.fields(cls)}
+            for key in values:
+                if key not in names:
+                    what = f"{name}.kind = {cls.kind!r}" if name in KIND_SECTIONS else f"[{name}]"
+                    raise ProblemError(REPLACE_SOURCE, f"{name}.{key}", f"is not a key of {what}", ", ".join(names))
+            if cls is type(current):
+                changes[name] = dataclasses.replace(current, **values)
+            else:
+                kept = {f.name: getattr(current, f.name) for f in dataclasses.fields(current) if f.name in names}
+                changes[name] = cls(**{**kept, **values})
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """The fully resolved parameter set, SI, as plain JSON-able data (a section chosen by kind has its ``kind``)."""
+        return {f.name: section_dict(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @property
+    def total_mass(self) -> float:
+        """Equipment plus both plungers, kg."""
+        return self.equipment.mass + self.isolator.plunger_mass_b + self.isolator.plunger_mass_c
+
+    @property
+    def plunger_weights(self) -> tuple[float, float]:
+        """Weights of the plungers at B and C, N."""
+        return (self.isolator.plunger_mass_b * GRAVITY, self.isolator.plunger_mass_c * GRAVITY)
+
+    @property
+    def rope_stiffness_initial(self) -> float:
+        """Rope stiffness n E A / l_R0 at t = 0, N/m."""
+        r = self.rope
+        return r.falls * r.youngs_modulus * r.metallic_area / r.initial_length

@@ -1,0 +1,158 @@
+"""What a time-varying input of the landing model is: crane-tip heave and winch payout.
+
+An input comes in two parts:
+
+- its **section**, a frozen dataclass per kind (``[sea] kind = "sinusoid"``,
+  ``[payout] kind = "schedule"``): the numbers of the problem file, with
+  units and checks on every field (:func:`isolator_opt.config.fields.spec`);
+- its **structure**, a small frozen, hashable object that fixes the
+  equations (how many wave components, which payout node times) and turns
+  its slice of the model's parameter vector into CasADi expressions of time.
+  It names its parameters; the section gives their values. Two problems with
+  equal structures share one built model (and one compiled integrator), so a
+  sweep over sea states or an optimiser that moves payout velocities never
+  rebuilds it.
+
+So the model never branches on a kind: it asks the section for its
+structure and values. A new kind is one file: a section class registered
+with :func:`isolator_opt.physics.inputs.register_sea_kind` (or
+``register_payout_kind``), and a structure class if no existing one serves.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, NoReturn, Protocol
+
+import casadi as ca
+import numpy as np
+
+Fail = Callable[[str, str, str], NoReturn]
+"""``fail(field, reason, allowed)``: reject a section's value (raises a ProblemError naming the key)."""
+
+
+class HeaveStructure(Protocol):
+    """The equations of a crane-tip heave input (frozen and hashable: part of the model structure)."""
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of this input's entries of the model's parameter vector."""
+        ...
+
+    def expressions(self, t: Any, p: Any) -> tuple[Any, Any, Any]:
+        """Heave ``z_f`` (m, positive down), its rate (m/s) and acceleration (m/s2) at time ``t``.
+
+        ``p`` is this input's slice of the parameter vector (CasADi symbols or numbers).
+        """
+        ...
+
+
+class PayoutStructure(Protocol):
+    """The equations of a winch payout input (frozen and hashable: part of the model structure)."""
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of this input's entries of the model's parameter vector."""
+        ...
+
+    def expressions(self, t: Any, p: Any, heave: tuple[Any, Any] = (0, 0)) -> tuple[Any, Any]:
+        """Payout ``s`` (m, from 0 at t = 0) and release velocity ``v`` (m/s) at time ``t``.
+
+        ``heave`` is ``(z_f(t) - z_f(0), dz_f/dt(t))``, what a heave feedback reads.
+        """
+        ...
+
+
+@functools.lru_cache(maxsize=32)
+def _heave_function(structure: HeaveStructure) -> ca.Function:
+    t = ca.SX.sym("t")
+    p = ca.SX.sym("p", len(structure.parameter_names))
+    z, dz, ddz = (ca.SX(e) for e in structure.expressions(t, p))
+    return ca.Function("heave", [t, p], [z, dz, ddz], ["t", "p"], ["z", "dz", "ddz"])
+
+
+class HeaveInput:
+    """Base of the ``[sea]`` sections: crane-tip heave ``z_f(t)`` (m, positive down), one subclass per kind.
+
+    A subclass is a frozen dataclass with a class attribute ``kind`` and
+    implements :meth:`structure`, :meth:`parameter_values` and
+    :meth:`time_shifted`; the rest has defaults here.
+    """
+
+    kind: ClassVar[str]
+
+    def structure(self) -> HeaveStructure:
+        """The equations this section's numbers go into."""
+        raise NotImplementedError
+
+    def parameter_values(self) -> tuple[float, ...]:
+        """The values of :attr:`HeaveStructure.parameter_names`, in that order."""
+        raise NotImplementedError
+
+    def time_shifted(self, seconds: float) -> HeaveInput:
+        """The same motion ``seconds`` later in time: ``z_new(t) = z(t + seconds)``."""
+        raise NotImplementedError
+
+    @property
+    def reference_period(self) -> float | None:
+        """s: the period over which wave-phase scenarios are spread (None: the motion has no phase)."""
+        return None
+
+    @property
+    def reference_phase(self) -> float | None:
+        """rad: the phase that :attr:`reference_period` refers to, for reports (None if there is none)."""
+        return None
+
+    @property
+    def acceleration_bound(self) -> float:
+        """m/s2: an upper bound of ``|d2z_f/dt2|`` over all time (the winch limits with heave feedback)."""
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        """One line for summaries."""
+        return f"sea: {self.kind}"
+
+    def validate(self, fail: Fail) -> None:
+        """Rules between fields (each field's own range is checked by its spec); ``fail`` to reject."""
+
+    def motion(self, t: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``z_f`` (m), its rate (m/s) and acceleration (m/s2) at the times ``t`` (s), as numbers.
+
+        Evaluated from the same expressions the model uses.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        fn = _heave_function(self.structure()).map(t.size)
+        values = fn(t[None, :], np.array(self.parameter_values(), dtype=float))
+        return tuple(np.array(v).ravel() for v in values)  # type: ignore[return-value]
+
+
+class PayoutInput:
+    """Base of the ``[payout]`` sections: the winch release velocity ``v(t)`` (m/s), one subclass per kind.
+
+    A subclass is a frozen dataclass with a class attribute ``kind`` and a
+    field ``heave_feedback_gain``, and implements :meth:`structure`,
+    :meth:`parameter_values` and :meth:`nodes`.
+    """
+
+    kind: ClassVar[str]
+    heave_feedback_gain: float
+
+    def structure(self) -> PayoutStructure:
+        """The equations this section's numbers go into."""
+        raise NotImplementedError
+
+    def parameter_values(self) -> tuple[float, ...]:
+        """The values of :attr:`PayoutStructure.parameter_names`, in that order."""
+        raise NotImplementedError
+
+    def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The scheduled release velocity as piecewise-linear nodes (times s, velocities m/s)."""
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        """One line for summaries."""
+        return f"payout: {self.kind}"
+
+    def validate(self, fail: Fail) -> None:
+        """Rules between fields (each field's own range is checked by its spec); ``fail`` to reject."""

@@ -1,0 +1,46 @@
+"""The kinds of crane-tip motion and payout, by the name that ``[sea] kind`` / ``[payout] kind`` gives."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TypeVar
+
+from .base import HeaveInput, PayoutInput
+
+SEA_KINDS: dict[str, type[HeaveInput]] = {}
+"""``[sea]`` section classes by ``kind``."""
+
+PAYOUT_KINDS: dict[str, type[PayoutInput]] = {}
+"""``[payout]`` section classes by ``kind``."""
+
+_REQUIRED = {
+    "sea": ("structure", "parameter_values", "time_shifted", "acceleration_bound", "motion", "describe", "validate"),
+    "payout": ("structure", "parameter_values", "nodes", "describe", "validate"),
+}
+
+T = TypeVar("T")
+
+
+def _register(registry: dict[str, type], what: str, cls: type[T]) -> type[T]:
+    kind = getattr(cls, "kind", None)
+    if not isinstance(kind, str) or not kind.isidentifier():
+        raise TypeError(f"{cls.__name__}: a {what} kind needs a class attribute kind, an identifier; got {kind!r}")
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"{cls.__name__}: a {what} kind must be a (frozen) dataclass")
+    missing = [m for m in _REQUIRED[what] if not hasattr(cls, m)]
+    if missing:
+        raise TypeError(f"{cls.__name__}: a {what} kind needs {', '.join(missing)}")
+    if what == "payout" and "heave_feedback_gain" not in {f.name for f in dataclasses.fields(cls)}:
+        raise TypeError(f"{cls.__name__}: a payout kind needs a field heave_feedback_gain")
+    registry[kind] = cls
+    return cls
+
+
+def register_sea_kind(cls: type[T]) -> type[T]:
+    """Class decorator: make ``cls`` the ``[sea]`` section of ``kind = cls.kind`` (see :mod:`.base`)."""
+    return _register(SEA_KINDS, "sea", cls)
+
+
+def register_payout_kind(cls: type[T]) -> type[T]:
+    """Class decorator: make ``cls`` the ``[payout]`` section of ``kind = cls.kind`` (see :mod:`.base`)."""
+    return _register(PAYOUT_KINDS, "payout", cls)

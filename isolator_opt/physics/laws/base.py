@@ -1,0 +1,110 @@
+"""What an isolator law is, and the registry the model, the problem files and the optimiser read.
+
+A law maps the compression ``delta`` (m, >= 0, zero fully extended), its rate
+(m/s, positive closing), the stiffness ``K`` (N/m), the damping coefficient
+``C`` (in the law's own unit), the damper velocity smoothing width (m/s) and
+the law's extra parameters to the isolator force (N, compressive positive:
+pushes the body up and the plunger down). The smooth DAE calls it with the
+problem's smoothing width, the hybrid method with width 0 (exact ``|v|``).
+
+A new law is a file with one :class:`IsolatorLaw` passed to
+:func:`register_law`; then ``isolator.damping_law = "<name>"`` selects it,
+``isolator.law_parameters`` sets its extra parameters (each becomes an entry
+of the model's parameter vector, so sweeps and the optimiser can vary it
+without rebuilding the model), and the optimiser takes its damping unit and
+its default bounds on ``C`` from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+LawForce = Callable[[Any, Any, Any, Any, Any, bool, Mapping[str, Any]], Any]
+"""``(delta, rate, stiffness, damping, velocity_width, one_way, parameters) -> force``."""
+
+
+@dataclass(frozen=True)
+class LawParameter:
+    """An extra parameter of an isolator law (set in ``isolator.law_parameters``).
+
+    Attributes
+    ----------
+    name : str
+        Key in ``isolator.law_parameters``; the model parameter is ``law_<name>``.
+    unit : str
+        SI unit.
+    doc : str
+        One line: what it is.
+    default : float
+        Value when the problem does not set it.
+    check : str
+        ``"positive"``, ``"nonnegative"`` or ``"finite"`` (see :func:`isolator_opt.config.fields.check_value`).
+    """
+
+    name: str
+    unit: str
+    doc: str
+    default: float
+    check: str = "positive"
+
+
+@dataclass(frozen=True)
+class IsolatorLaw:
+    """One isolator force law: its name, its damping coefficient's unit and bounds, its force.
+
+    Attributes
+    ----------
+    name : str
+        The name in problem files (``isolator.damping_law``).
+    damping_unit : str
+        Unit of the damping coefficient ``C`` (e.g. ``"N s/m"``).
+    damping_bounds : tuple of float
+        Default optimiser bounds on ``C`` (low, high), in ``damping_unit``.
+    force : callable
+        :data:`LawForce`.
+    doc : str
+        One line for help texts.
+    parameters : tuple of LawParameter
+        Extra parameters, in the order of the model's parameter vector.
+    """
+
+    name: str
+    damping_unit: str
+    damping_bounds: tuple[float, float]
+    force: LawForce
+    doc: str
+    parameters: tuple[LawParameter, ...] = ()
+
+    def parameter(self, name: str) -> LawParameter:
+        """The extra parameter ``name`` (KeyError if the law has none of that name)."""
+        for parameter in self.parameters:
+            if parameter.name == name:
+                return parameter
+        raise KeyError(name)
+
+
+ISOLATOR_LAWS: dict[str, IsolatorLaw] = {}
+"""Isolator laws by name (``isolator.damping_law``)."""
+
+
+def register_law(law: IsolatorLaw) -> IsolatorLaw:
+    """Add ``law`` to :data:`ISOLATOR_LAWS` under its name (replacing one of the same name); returns it.
+
+    Models are cached by law name: register a law before the first model of
+    its name is built, and do not re-register a name with other equations in
+    the same process.
+    """
+    if not law.name.isidentifier():
+        raise ValueError(f"a law name must be an identifier, got {law.name!r}")
+    low, high = law.damping_bounds
+    if not 0 < low <= high:
+        raise ValueError(f"law {law.name!r}: damping bounds must be 0 < low <= high, got {law.damping_bounds}")
+    ISOLATOR_LAWS[law.name] = law
+    return law
+
+
+def law_names() -> tuple[str, ...]:
+    """The registered law names, in registration order."""
+    return tuple(ISOLATOR_LAWS)

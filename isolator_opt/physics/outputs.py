@@ -1,0 +1,116 @@
+"""The model's named outputs: one table for the smooth DAE and the hybrid method alike.
+
+Both simulators report the same quantities under the same names
+(:data:`OUTPUT_NAMES`; 2-vectors are (B, C)). What they share (the
+kinematics of G, the kinetic energy, the order and names) is computed here
+once; each passes in what it computes its own way: the contact forces
+(smoothed, or the hybrid's multipliers), the gaps, and the potential energy
+and supply power of its force laws.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import casadi as ca
+
+from .kinematics import BodyGeometry, body_geometry
+
+OUTPUT_NAMES = (
+    "a_G",
+    "v_G",
+    "z_G",
+    "theta_rate",
+    "theta_ddot",
+    "delta",
+    "delta_rate",
+    "isolator_force",
+    "endstop_force",
+    "extension_force",
+    "platform_force",
+    "gap",
+    "attach_velocity",
+    "rope_tension",
+    "rope_elongation",
+    "rope_stiffness",
+    "heave",
+    "payout",
+    "release_velocity",
+    "kinetic_energy",
+    "potential_energy",
+    "supply_power",
+)
+"""Outputs of both simulators, in this order; 2-vectors are (B, C). Units: m, m/s, m/s2, rad, N, N/m, J, W."""
+
+
+def _pair(value: Any) -> Any:
+    return ca.vertcat(*value) if isinstance(value, (list, tuple)) else value
+
+
+def output_table(
+    P: dict[str, Any],
+    q: Any,
+    qd: Any,
+    qdd: Any,
+    geometry: BodyGeometry,
+    *,
+    delta: Sequence[Any] | Any,
+    delta_rate: Sequence[Any] | Any,
+    isolator_force: Sequence[Any] | Any,
+    endstop_force: Sequence[Any] | Any,
+    extension_force: Sequence[Any] | Any,
+    platform_force: Sequence[Any] | Any,
+    gap: Sequence[Any] | Any,
+    attach_velocity: Sequence[Any] | Any,
+    rope_tension: Any,
+    rope_elongation: Any,
+    rope_stiffness: Any,
+    heave: Any,
+    payout: Any,
+    release_velocity: Any,
+    potential_energy: Any,
+    supply_power: Any,
+) -> dict[str, Any]:
+    """Every output of :data:`OUTPUT_NAMES` as a CasADi expression, in that order.
+
+    ``q``, ``qd``, ``qdd`` are the generalised coordinates (``z1``, ``theta``
+    and the two plunger coordinates), their rates and accelerations; the
+    plunger coordinates enter only through the kinetic energy
+    ``m_i q_i'^2 / 2`` (a gap or a position: the same speed). The keyword
+    arguments are the simulator's own pieces; a pair may be given as a
+    2-vector or as a sequence of two expressions.
+    """
+    m1, I_G, R = P["m1"], P["I_G"], P["R"]
+    th = q[1]
+    v_G = ca.jtimes(geometry.z_G, q, qd)
+    a_G = ca.jtimes(v_G, q, qd) + ca.jtimes(v_G, qd, qdd)
+    kinetic = 0.5 * m1 * (v_G**2 + (R * ca.cos(th) * qd[1]) ** 2) + 0.5 * I_G * qd[1] ** 2
+    kinetic += 0.5 * P["m2"] * qd[2] ** 2 + 0.5 * P["m3"] * qd[3] ** 2
+    z_G0 = body_geometry(P, 0, P["theta0"]).z_G
+    table = {
+        "a_G": a_G,
+        "v_G": v_G,
+        "z_G": geometry.z_G - z_G0,
+        "theta_rate": qd[1],
+        "theta_ddot": qdd[1],
+        "delta": _pair(delta),
+        "delta_rate": _pair(delta_rate),
+        "isolator_force": _pair(isolator_force),
+        "endstop_force": _pair(endstop_force),
+        "extension_force": _pair(extension_force),
+        "platform_force": _pair(platform_force),
+        "gap": _pair(gap),
+        "attach_velocity": _pair(attach_velocity),
+        "rope_tension": rope_tension,
+        "rope_elongation": rope_elongation,
+        "rope_stiffness": rope_stiffness,
+        "heave": heave,
+        "payout": payout,
+        "release_velocity": release_velocity,
+        "kinetic_energy": kinetic,
+        "potential_energy": potential_energy,
+        "supply_power": supply_power,
+    }
+    assert tuple(table) == OUTPUT_NAMES
+    return table
