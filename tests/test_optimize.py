@@ -27,7 +27,7 @@ import pytest
 
 from isolator_opt.cli import main
 from isolator_opt.config.problem_files import load_problem
-from isolator_opt.design.optimizer import LandingEvaluator
+from isolator_opt.design.evaluator import LandingEvaluator
 from isolator_opt.design.space import design_space, prepare
 from isolator_opt.design.study import run_design_study, tight, verify
 from isolator_opt.design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
@@ -110,8 +110,9 @@ def test_peak_gradient_matches_resimulation(paper):
     w = space.initial.copy()
     evaluator.set_windows(w)
     y, jac = evaluator.evaluate(w)
-    rows = evaluator.scenarios[0].rows
-    n = rows.objective.size
+    objective_rows = evaluator.scenarios[0].blocks[0].rows
+    assert evaluator.scenarios[0].blocks[0].is_objective
+    n = objective_rows.size
     k = int(np.argmax(np.abs(y[:n])))
     surrogate_grad = np.sign(y[k]) * jac[k] * 9.80665  # m/s2 per unit w
     model = build_model(ModelStructure.from_problem(prepared))
@@ -123,7 +124,7 @@ def test_peak_gradient_matches_resimulation(paper):
             p = p0.copy()
             p[model.index(name)] *= 1 + sign * h
             a = _plain_outputs(model, p, prepared.solver.duration)["a_G"].ravel()
-            values.append(np.max(np.abs(a[rows.objective])))
+            values.append(np.max(np.abs(a[objective_rows])))
         fd = (values[0] - values[1]) / (2 * h)
         assert surrogate_grad[j] == pytest.approx(fd, rel=0.01, abs=1e-4), (space.labels[j], surrogate_grad[j], fd)
 
@@ -136,7 +137,8 @@ def sizing_linear():
 
 
 def test_row_selection_keeps_peaks_and_near_limit_samples():
-    from isolator_opt.design.optimizer import NEIGHBOURS, select_rows, violated_rows
+    from isolator_opt.design.catalogue import LIMITS, OBJECTIVES
+    from isolator_opt.design.evaluator import NEIGHBOURS, Block, select_rows, violated_rows
 
     n = 30
     a = np.zeros(n)
@@ -144,7 +146,12 @@ def test_row_selection_keeps_peaks_and_near_limit_samples():
     a[25] = 0.1  # one below
     stroke = np.full(n, 0.3)
     stroke[15] = 0.8  # within 0.2 of the 0.9 limit
-    blocks = [("objective", 0, n, -np.inf, np.inf), ("stroke_B", 0, n, -np.inf, 0.9)]
+    stroke_limit = next(limit for limit in LIMITS if limit.name == "stroke")
+    rows = np.arange(n)
+    blocks = [
+        Block("objective", 0, rows, -np.inf, np.inf, "a_G", 0, 9.80665, OBJECTIVES["peak_accel"]),
+        Block("stroke_B", 0, rows, -np.inf, 0.9, "delta", 0, 1.0, stroke_limit),
+    ]
     y = np.concatenate([a, stroke])
     active = select_rows(blocks, y, np.zeros(y.size, dtype=bool), None)
     assert active[10] and active[20] and not active[25]

@@ -6,7 +6,7 @@ For each damping law of ``problem.optimize.damping_laws`` (isolator sizing):
    continuation over ``optimize.smoothing_factors``), its wall time, iterations
    and simulations;
 2. scipy ``minimize(method="SLSQP")`` on the *same* constraint functions and
-   sensitivity Jacobians (:class:`isolator_opt.optimize.LandingEvaluator`), at
+   sensitivity Jacobians (:class:`isolator_opt.design.evaluator.LandingEvaluator`), at
    the final smoothing only (no continuation: a harder start for IPOPT's rival
    would be unfair the other way), from the same starting design;
 3. both optima re-simulated by tight IDAS (the reported objective), and the
@@ -24,8 +24,9 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from ..config import GRAVITY, Problem
-from ..design.optimizer import LandingEvaluator, solve_design
+from ..config import Problem
+from ..design.evaluator import LandingEvaluator, block_slices
+from ..design.optimizer import solve_design
 from ..design.space import design_space, prepare
 from ..design.study import tight
 from ..design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
@@ -47,37 +48,35 @@ def _slsqp(problem: Problem, law: str, max_iterations: int) -> dict[str, Any]:
     def constraints(x: np.ndarray) -> np.ndarray:
         y, _ = evaluator.evaluate(x[:n_w])
         sigma = x[n_w]
-        parts, offset = [], 0
-        for name, _, n, lo, hi in blocks:
-            seg = y[offset : offset + n]
-            if name == "objective":
+        parts = []
+        for block, sl in block_slices(blocks):
+            seg = y[sl]
+            if block.is_objective:
                 parts += [sigma - seg, sigma + seg]
             else:
-                if np.isfinite(hi):
-                    parts.append(hi - seg)
-                if np.isfinite(lo):
-                    parts.append(seg - lo)
-            offset += n
+                if np.isfinite(block.upper):
+                    parts.append(block.upper - seg)
+                if np.isfinite(block.lower):
+                    parts.append(seg - block.lower)
         return np.concatenate(parts)
 
     def jacobian(x: np.ndarray) -> np.ndarray:
         _, jac = evaluator.evaluate(x[:n_w])
-        rows, offset = [], 0
-        for name, _, n, lo, hi in blocks:
-            seg = jac[offset : offset + n]
-            ones = np.ones((n, 1))
-            if name == "objective":
+        rows = []
+        for block, sl in block_slices(blocks):
+            seg = jac[sl]
+            ones = np.ones((block.size, 1))
+            if block.is_objective:
                 rows += [np.hstack([-seg, ones]), np.hstack([seg, ones])]
             else:
-                if np.isfinite(hi):
+                if np.isfinite(block.upper):
                     rows.append(np.hstack([-seg, 0 * ones]))
-                if np.isfinite(lo):
+                if np.isfinite(block.lower):
                     rows.append(np.hstack([seg, 0 * ones]))
-            offset += n
         return np.vstack(rows)
 
     sigma0 = evaluator.peak(w0)
-    bounds = list(zip(space.lower, space.upper, strict=True)) + [(0.0, problem.optimize.accel_limit / GRAVITY)]
+    bounds = list(zip(space.lower, space.upper, strict=True)) + [(0.0, evaluator.objective.upper_bound(prepared))]
     start = time.perf_counter()
     res = minimize(
         lambda x: x[n_w],

@@ -93,7 +93,6 @@ UNIT_ALIASES: dict[str, dict[str, UnitAlias]] = {
 """Non-SI keys accepted per section: alias key -> (SI field, factor, unit)."""
 
 
-
 # --------------------------------------------------------------------------- tables
 
 

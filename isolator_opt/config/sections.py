@@ -22,6 +22,15 @@ from .fields import NumberTable, RangeTable, check_value, spec
 from .units import GRAVITY
 
 MODEL_VARIANTS = ("derived", "paper")
+
+
+def _objective_names() -> tuple[str, ...]:
+    # the design layer's registry, read when a problem is checked (not when this module is imported)
+    from ..design.catalogue import objective_names
+
+    return objective_names()
+
+
 OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
 
 
@@ -201,6 +210,13 @@ class Optimize:
     """
 
     kind: str = spec("-", "what to design", OPTIMIZE_KINDS, "size_isolator")
+    objective: str = spec(
+        "-",
+        "what to minimise: peak_accel, the peak |a_G| (from the first touchdown on with kind size_isolator, else"
+        " over the whole run)",
+        _objective_names,
+        "peak_accel",
+    )
     damping_laws: tuple[str, ...] = spec(
         "-", "damping laws to design for (each solved, the best reported)", law_names, ("linear", "quadratic")
     )
@@ -287,5 +303,3 @@ class Model:
     """Which equations of motion to use."""
 
     variant: str = spec("-", "derived (exact Lagrangian) or paper (Eq. 3, 4, 15 as printed)", MODEL_VARIANTS, "derived")
-
-

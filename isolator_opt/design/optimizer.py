@@ -1,6 +1,7 @@
 r"""IPOPT designs isolators and payout schedules: a minimax of the peak |a_G| by single shooting.
 
-Formulation (one damping law; scenarios ``s`` = wave phases sharing the design)::
+Formulation (one damping law; scenarios ``s`` = wave phases sharing the design; the objective
+and the limits are the entries of :mod:`isolator_opt.design.catalogue`, the default ones shown)::
 
     min   sigma                                  (peak |a_G| in g)
     w, sigma
@@ -15,7 +16,8 @@ Formulation (one damping law; scenarios ``s`` = wave phases sharing the design):
           bounds on K, C, node velocities, feedback gain
 
 with ``a_G`` and the rest sampled from one IDAS run per scenario of the
-smooth DAE and its forward sensitivities (:mod:`isolator_opt.sensitivity`).
+smooth DAE and its forward sensitivities (:mod:`isolator_opt.solvers.sensitivity`),
+laid out by :class:`isolator_opt.design.evaluator.LandingEvaluator`.
 The minimised window starts just before the first touchdown when only the
 isolators are designed (the start transient does not depend on them) and at
 t = 0 when the payout is designed.
@@ -23,18 +25,18 @@ t = 0 when the payout is designed.
 Why single shooting and not multiple shooting or collocation: the design has
 2 to 10 variables while the state trajectory has contact spikes a fraction of
 a millisecond long; a shooting node or a collocation element would have to
-resolve them (CASADI-NOTES: collocation of this DAE with 600 elements
-stalled, multiple shooting needed node states warm-started from a
-simulation), whereas IDAS's own step control resolves them for free and the
-sensitivity run costs about 4.5 simulations (measured). The Jacobian comes
+resolve them (measured on this DAE: collocation with 600 elements stalled,
+multiple shooting needed node states warm-started from a simulation),
+whereas IDAS's own step control resolves them for free and the sensitivity
+run costs about 4.5 simulations (measured). The Jacobian comes
 from our sensitivity DAE through a ``casadi.Callback``, not from casadi's
-integrator derivatives (see :mod:`isolator_opt.sensitivity` for why).
+integrator derivatives (see :mod:`isolator_opt.solvers.sensitivity` for why).
 
 Only the samples near their limits enter the NLP (an exchange method for
-this semi-infinite program, :func:`select_rows`): every local maximum of
+this semi-infinite program, :func:`~isolator_opt.design.evaluator.select_rows`): every local maximum of
 |a_G| above half the peak with its neighbours, and the samples of the other
 limits close to their bounds; at each solution every sample is checked
-(:func:`violated_rows`) and any that broke its limit is added before IPOPT
+(:func:`~isolator_opt.design.evaluator.violated_rows`) and any that broke its limit is added before IPOPT
 solves again. With all ~20,000 samples as rows IPOPT's barrier outweighed
 the objective and pushed sigma to its bound (measured on the linear law and
 on a payout schedule); with a few hundred it converges.
@@ -42,7 +44,9 @@ on a payout schedule); with a few hundred it converges.
 The contact smoothing is continued: the NLP is solved with the smoothing
 scaled by each of ``optimize.smoothing_factors`` in turn (ending at 1, the
 problem's own), each solve started from the last design, and every solve is
-kept in the history. Nothing here prints or plots.
+kept in the history. Each stage is a trust-region method on the sampled
+problem (:class:`_Stage`): exchange rounds, each an IPOPT solve from the best
+design so far, accepted only if it is better. Nothing here prints or plots.
 """
 
 from __future__ import annotations
@@ -54,196 +58,23 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..config import GRAVITY, Problem
+from ..config import Problem
 from ..errors import SolverError
-from ..physics.model import ModelStructure, build_model
-from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION
-from ..solvers.sensitivity import SensitivityRun, simulate_sensitivities
-from .space import DesignSpace, scenario_shifts, time_shifted, with_smoothing
+from .evaluator import (
+    Block,
+    LandingEvaluator,
+    block_slices,
+    linear_rows,
+    sampled_peak,
+    select_rows,
+    violated_rows,
+    violation,
+    widen,
+)
+from .space import DesignSpace, scenario_shifts, with_smoothing
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as converged."""
-
-
-@dataclass
-class _Rows:
-    """Which samples of which output form which block of the constraint vector (one scenario)."""
-
-    objective: np.ndarray  # sample indices of the minimised window
-    limit: np.ndarray  # samples outside it, |a| <= limit
-    stroke: np.ndarray
-    landed: np.ndarray
-    rest: np.ndarray
-
-
-@dataclass
-class _Scenario:
-    problem: Problem
-    p: np.ndarray
-    rows: _Rows | None = None
-
-
-class LandingEvaluator:
-    """The sampled constraint functions of all scenarios and their Jacobian, for one design space.
-
-    ``evaluate(w)`` returns ``(y, dy/dw)``; the last ``w`` is cached, so that
-    IPOPT's function and Jacobian calls at the same point cost one run per
-    scenario.
-    """
-
-    def __init__(self, problem: Problem, space: DesignSpace, shifts: list[float]) -> None:
-        self.problem = problem
-        self.space = space
-        self.structure = ModelStructure.from_problem(problem)
-        model = build_model(self.structure)
-        self.scenarios = []
-        for shift in shifts:
-            scenario = time_shifted(problem, shift)
-            self.scenarios.append(_Scenario(scenario, model.parameter_vector(scenario)))
-        self.indices = [model.index(n) for n in space.names]
-        o = problem.optimize
-        self.stride = max(1, int(round(o.stroke_sample_interval / o.sample_interval)))
-        self.t: np.ndarray | None = None
-        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self.runs = 0
-        self.run_time = 0.0
-        self.failures = 0
-
-    # ----------------------------------------------------------------- runs
-    def _run(self, scenario: _Scenario, w: np.ndarray) -> SensitivityRun:
-        o = self.problem.optimize
-        p = scenario.p.copy()
-        p[self.indices] = w * self.space.scales
-        start = time.perf_counter()
-        try:
-            for factor in (1.0, 10.0):  # as simulate(): one retry 10x tighter
-                try:
-                    run = simulate_sensitivities(
-                        self.structure,
-                        p,
-                        self.space.directions,
-                        duration=self.problem.solver.duration,
-                        interval=o.sample_interval,
-                        reltol=o.reltol / factor,
-                        abstol=o.abstol / factor,
-                        max_num_steps=self.problem.solver.max_num_steps,
-                        jit=o.jit,
-                    )
-                    break
-                except SolverError:
-                    if factor != 1.0:
-                        raise
-        finally:
-            self.runs += 1
-            self.run_time += time.perf_counter() - start
-        self.t = run.t
-        return run
-
-    def set_windows(self, w: np.ndarray) -> None:
-        """Fix each scenario's sample rows from a run at ``w`` (the window starts at its first touchdown)."""
-        o = self.problem.optimize
-        minimise_from_start = o.kind != "size_isolator"
-        weights = np.array(self.problem.plunger_weights)
-        for scenario in self.scenarios:
-            run = self._run(scenario, w)
-            t = run.t
-            n = t.size
-            if minimise_from_start:
-                start = 0
-            else:
-                down = np.any(run.values["platform_force"] > CONTACT_FRACTION * weights[:, None], axis=0)
-                first = int(np.argmax(down)) if down.any() else n - 1
-                start = int(np.searchsorted(t, t[first] - o.touchdown_lead))
-            coarse = np.arange(0, n, self.stride)
-            if coarse[-1] != n - 1:
-                coarse = np.append(coarse, n - 1)
-            scenario.rows = _Rows(
-                objective=np.arange(start, n),
-                limit=np.arange(0, start),
-                stroke=coarse,
-                landed=coarse[t[coarse] >= o.landing_horizon] if minimise_from_start else np.array([], dtype=int),
-                rest=coarse[t[coarse] >= t[-1] - o.rest_window],
-            )
-        self._cache = None
-
-    # ------------------------------------------------------------ functions
-    def blocks(self) -> list[tuple[str, int, int, float, float]]:
-        """The constraint vector's blocks: (name, scenario, length, lower, upper) in order (y units)."""
-        o = self.problem.optimize
-        g = GRAVITY
-        out = []
-        payout = bool(self.space.payout_times) or self.space.has("payout_gain")
-        for k, s in enumerate(self.scenarios):
-            r = s.rows
-            assert r is not None, "set_windows first"
-            stroke_limit = 1.0 - o.stroke_margin / self.problem.isolator.stroke
-            out += [
-                ("objective", k, r.objective.size, -np.inf, np.inf),
-                ("accel_limit", k, r.limit.size, -o.accel_limit / g, o.accel_limit / g),
-                ("stroke_B", k, r.stroke.size, -np.inf, stroke_limit),
-                ("stroke_C", k, r.stroke.size, -np.inf, stroke_limit),
-                ("rest_speed_B", k, r.rest.size, -1.0, 1.0),
-                ("rest_speed_C", k, r.rest.size, -1.0, 1.0),
-                ("rope_slack", k, 1, -np.inf, SLACK_TENSION_FRACTION),
-                ("landed_B", k, r.landed.size, CONTACT_FRACTION, np.inf),
-                ("landed_C", k, r.landed.size, CONTACT_FRACTION, np.inf),
-            ]
-            if payout:
-                v_scale = max(abs(o.winch_speed_min), abs(o.winch_speed_max))
-                out.append(("winch_speed", k, r.stroke.size, o.winch_speed_min / v_scale, o.winch_speed_max / v_scale))
-        return out
-
-    def evaluate(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Constraint values ``y`` (scaled, see :meth:`blocks`) and their Jacobian ``(len(y), n_w)``."""
-        w = np.asarray(w, dtype=float).ravel()
-        if self._cache is not None and np.array_equal(self._cache[0], w):
-            return self._cache[1], self._cache[2]
-        o = self.problem.optimize
-        weights = np.array(self.problem.plunger_weights)
-        weight = self.problem.total_mass * GRAVITY
-        S = self.problem.isolator.stroke
-        payout = bool(self.space.payout_times) or self.space.has("payout_gain")
-        v_scale = max(abs(o.winch_speed_min), abs(o.winch_speed_max))
-        ys, js = [], []
-        for scenario in self.scenarios:
-            try:
-                run = self._run(scenario, w)
-            except SolverError:
-                # a trial point IDAS cannot integrate: non-finite values make IPOPT
-                # cut its step back (an evaluation error), as for any undefined point
-                self.failures += 1
-                n_y = sum(b[2] for b in self.blocks())
-                return np.full(n_y, np.nan), np.zeros((n_y, self.space.size))
-            r = scenario.rows
-            assert r is not None, "set_windows first"
-            V, J = run.values, run.jacobians
-            pieces = [
-                (V["a_G"][0, r.objective] / GRAVITY, J["a_G"][0, r.objective] / GRAVITY),
-                (V["a_G"][0, r.limit] / GRAVITY, J["a_G"][0, r.limit] / GRAVITY),
-                (V["delta"][0, r.stroke] / S, J["delta"][0, r.stroke] / S),
-                (V["delta"][1, r.stroke] / S, J["delta"][1, r.stroke] / S),
-                (V["attach_velocity"][0, r.rest] / o.rest_speed, J["attach_velocity"][0, r.rest] / o.rest_speed),
-                (V["attach_velocity"][1, r.rest] / o.rest_speed, J["attach_velocity"][1, r.rest] / o.rest_speed),
-                (V["rope_tension"][0, -1:] / weight, J["rope_tension"][0, -1:] / weight),
-                (V["platform_force"][0, r.landed] / weights[0], J["platform_force"][0, r.landed] / weights[0]),
-                (V["platform_force"][1, r.landed] / weights[1], J["platform_force"][1, r.landed] / weights[1]),
-            ]
-            if payout:
-                pieces.append(
-                    (V["release_velocity"][0, r.stroke] / v_scale, J["release_velocity"][0, r.stroke] / v_scale)
-                )
-            for y, jac in pieces:
-                ys.append(y)
-                js.append(jac.reshape(y.size, self.space.size))
-        y = np.concatenate(ys)
-        jac = np.vstack(js)
-        self._cache = (w.copy(), y, jac)
-        return y, jac
-
-    def peak(self, w: np.ndarray) -> float:
-        """Largest |a_G| / g over the minimised windows of all scenarios (the NLP's objective at ``w``)."""
-        y, _ = self.evaluate(w)
-        return _sampled_peak(self.blocks(), y)
 
 
 class _Constraints(ca.Callback):
@@ -353,37 +184,6 @@ class SolveResult:
     """the base problem with the design in it (unsmoothed continuation end point)"""
 
 
-def _linear_payout_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[list[Any], list[float], list[float]]:
-    """Winch acceleration limits between payout nodes, as linear constraints on ``w``."""
-    o = problem.optimize
-    rows: list[Any] = []
-    lo: list[float] = []
-    hi: list[float] = []
-    if not space.payout_times:
-        return rows, lo, hi
-    v = space.payout_velocity_terms(w)
-    h = o.payout_node_interval
-    rate: list[Any] = [(v[k + 1] - v[k]) / h for k in range(len(v) - 1)]
-    if space.has("payout_gain"):
-        # |dv/dt| <= |v_sched'| + |k| max|d2z_f/dt2| <= a_max: both signs of both terms
-        amax_heave = problem.sea.acceleration_bound
-        g = w[space.names.index("payout_gain")] * amax_heave
-        for r in rate:
-            for sign in (1.0, -1.0):
-                rows += [r + sign * g]
-                lo.append(-o.winch_accel_max)
-                hi.append(o.winch_accel_max)
-        if not rate:
-            rows.append(g)
-            lo.append(-o.winch_accel_max)
-            hi.append(o.winch_accel_max)
-    else:
-        rows += rate
-        lo += [-o.winch_accel_max] * len(rate)
-        hi += [o.winch_accel_max] * len(rate)
-    return rows, lo, hi
-
-
 def _ipopt_options(problem: Problem) -> dict[str, Any]:
     o = problem.optimize
     ipopt: dict[str, Any] = {
@@ -416,7 +216,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
     Parameters
     ----------
     problem : Problem
-        The problem, already in the design space's form (:func:`isolator_opt.design.prepare`).
+        The problem, already in the design space's form (:func:`isolator_opt.design.space.prepare`).
     space : DesignSpace
     shifts : list of float, optional
         Time shifts of the crane-tip motion of the scenarios (s, see
@@ -432,7 +232,8 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
     Raises
     ------
     SolverError
-        If IDAS fails inside the optimisation (status: its flag).
+        If IDAS fails inside the optimisation (status: its flag), or at the
+        starting design of the first stage.
     """
     o = problem.optimize
     if shifts is None:
@@ -442,119 +243,11 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
     sigma: float | None = None
     start_all = time.perf_counter()
     for factor in o.smoothing_factors:
-        stage_problem = with_smoothing(problem, factor)
-        evaluator = LandingEvaluator(stage_problem, space, shifts)
-        t0 = time.perf_counter()
-        try:
-            evaluator.set_windows(w)
-        except SolverError as err:
-            # the last stage's design cannot be integrated at this smoothing: the
-            # continuation stops here, and the result is not converged
-            history.append(
-                StageRecord(
-                    factor,
-                    f"Start_Point_Simulation_Failed ({err.status})",
-                    False,
-                    0,
-                    float("nan"),
-                    list(map(float, w * space.scales)),
-                    time.perf_counter() - t0,
-                    evaluator.runs,
-                    1,
-                    0,
-                    0,
-                )
-            )
-            break
-        blocks = evaluator.blocks()
-        y_full, _ = evaluator.evaluate(w)
-        active = select_rows(blocks, y_full, np.zeros(y_full.size, dtype=bool), sigma)
-        # the best design of this stage so far: every round starts from it; a solve
-        # whose design is not better (all limits held on every sample, lower peak)
-        # is rejected and the trust radius halved (a trust-region method on the
-        # sampled problem). Measured on the co-design: without it, later rounds
-        # started from designs that broke samples the last solve had not seen, and
-        # the solves drifted instead of converging
-        best = _Point(w, _sampled_peak(blocks, y_full), _violation(stage_problem, space, blocks, y_full, w, o.tol))
-        best_sigma = sigma
-        radius = TRUST_RADIUS
-        for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
-            t_round = time.perf_counter()
-            runs0 = evaluator.runs
-            w_start, sigma = best.w, best_sigma
-            sigma_start = best.peak if sigma is None else sigma
-            # the first solve of a stage starts feasible on its rows: hard limits first.
-            # A later one starts on samples the last solve broke: elastic limits first
-            # (measured: hard limits drifted there in the co-design; elastic ones stalled
-            # on the first solve of a payout stage, which the hard solve met)
-            order = (False, True) if round_ == 1 else (True, False)
-            total_iterations = 0
-            for elastic in order:
-                w_try, sigma_try, stats, slack_try = _solve_rows(
-                    stage_problem, space, evaluator, blocks, active, w_start, sigma, elastic=elastic, radius=radius
-                )
-                total_iterations += int(stats["iter_count"])
-                if str(stats["return_status"]) in IPOPT_SUCCESS:
-                    break
-            w_new, sigma_new, slack_left = w_try, sigma_try, slack_try
-            status = str(stats["return_status"])
-            ipopt_ok = status in IPOPT_SUCCESS
-            limits_met = slack_left <= ELASTIC_TOLERANCE
-            if ipopt_ok and not limits_met:
-                status = "Limits_Not_Met"  # IPOPT converged, but only by breaking a limit
-            y_full, _ = evaluator.evaluate(w_new)
-            missed = violated_rows(blocks, y_full, sigma_new, o.tol)
-            # a solve that ended on its trust box but no longer lowers the peak has only
-            # moved along a flat direction: it does not need another round
-            boxed = _on_trust_box(space, w_start, w_new, radius) and (sigma_start - sigma_new) > 1e-4 * sigma_new
-            success = ipopt_ok and limits_met and not missed.any() and not boxed
-            trial = _Point(
-                w_new, _sampled_peak(blocks, y_full), _violation(stage_problem, space, blocks, y_full, w_new, o.tol)
-            )
-            accepted = success or trial.better_than(best)
-            history.append(
-                StageRecord(
-                    smoothing_factor=factor,
-                    status=status,
-                    success=success,
-                    iterations=total_iterations,
-                    objective_g=sigma_new,
-                    design=list(map(float, w_new * space.scales)),
-                    wall_time_s=time.perf_counter() - t_round,
-                    simulations=evaluator.runs - runs0,
-                    failed_simulations=evaluator.failures,
-                    exchange_round=round_,
-                    rows=int(active.sum()),
-                    trust_radius=radius,
-                    accepted=accepted,
-                )
-            )
-            broken = _widen(missed, blocks)
-            if accepted:
-                best = trial
-                best_sigma = sigma_new if success else trial.peak
-                if boxed:
-                    # a good step that the box stopped: let the next one go further
-                    # (measured on the robust payout: at a fixed 0.025, each of nine
-                    # rounds lowered the peak by only 6 %)
-                    radius = min(2.0 * radius, TRUST_RADIUS)
-            if success:
-                break
-            if not best.feasible and not limits_met and not boxed and not missed.any():
-                break  # a limit broken at a point IPOPT could not leave: the limits cannot be met here
-            if not accepted:
-                radius *= 0.5
-                if radius < MIN_TRUST_RADIUS:
-                    history[-1].status = f"Trust_Region_Collapsed ({history[-1].status})"
-                    break
-                y_full, _ = evaluator.evaluate(best.w)
-            # the samples the solve broke (and the rows the rules now pick at the
-            # design the next solve starts from) join the active set
-            active = select_rows(blocks, y_full, active | broken, best_sigma)
-        else:
-            if not history[-1].success:
-                history[-1].status = f"Exchange_Rounds_Exhausted ({history[-1].status})"
-        w, sigma = best.w, (best_sigma if best_sigma is not None else best.peak)
+        stage = _Stage(with_smoothing(problem, factor), space, shifts, factor, history)
+        if not stage.start(w, sigma):
+            break  # the last stage's design cannot be integrated at this smoothing: not converged
+        stage.exchange_rounds()
+        w, sigma = stage.best.w, stage.best_sigma if stage.best_sigma is not None else stage.best.peak
         if not history[-1].success:
             break
     if sigma is None:
@@ -571,6 +264,181 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         history=history,
         problem=space.problem(problem, w),
     )
+
+
+@dataclass
+class _Solve:
+    """One IPOPT solve of an exchange round, judged against the best design so far."""
+
+    w: np.ndarray
+    sigma: float
+    status: str
+    iterations: int
+    success: bool
+    limits_met: bool
+    boxed: bool
+    missed: np.ndarray
+    trial: _Point
+    y_full: np.ndarray
+
+
+class _Stage:
+    """One stage of the continuation: a trust-region method on the sampled problem at one smoothing.
+
+    Every round solves the NLP on the active rows from the best design so far
+    (:meth:`solve_round`); its design is accepted only if it is better
+    (:meth:`_Point.better_than`: all limits held on every sample with a lower
+    peak, or, while no design holds them all, a smaller violation). A rejected
+    solve halves the trust radius, an accepted one that ended on its box
+    doubles it. Measured on the co-design: without this, later rounds started
+    from designs that broke samples the last solve had not seen, and the solves
+    drifted instead of converging.
+    """
+
+    def __init__(
+        self, problem: Problem, space: DesignSpace, shifts: list[float], factor: float, history: list[StageRecord]
+    ) -> None:
+        self.problem = problem
+        self.space = space
+        self.factor = factor
+        self.history = history
+        self.evaluator = LandingEvaluator(problem, space, shifts)
+        self.radius = TRUST_RADIUS
+
+    def start(self, w: np.ndarray, sigma: float | None) -> bool:
+        """Fix the rows at ``w`` and choose the first active set; False (recorded) if IDAS fails there."""
+        t0 = time.perf_counter()
+        try:
+            self.evaluator.set_windows(w)
+        except SolverError as err:
+            self.history.append(
+                StageRecord(
+                    self.factor,
+                    f"Start_Point_Simulation_Failed ({err.status})",
+                    False,
+                    0,
+                    float("nan"),
+                    list(map(float, w * self.space.scales)),
+                    time.perf_counter() - t0,
+                    self.evaluator.runs,
+                    1,
+                    0,
+                    0,
+                )
+            )
+            return False
+        self.blocks = self.evaluator.blocks()
+        y_full, _ = self.evaluator.evaluate(w)
+        self.active = select_rows(self.blocks, y_full, np.zeros(y_full.size, dtype=bool), sigma)
+        self.best = self._point(w, y_full)
+        self.best_sigma = sigma
+        return True
+
+    def _point(self, w: np.ndarray, y: np.ndarray) -> _Point:
+        o = self.problem.optimize
+        return _Point(w, sampled_peak(self.blocks, y), violation(self.problem, self.space, self.blocks, y, w, o.tol))
+
+    def exchange_rounds(self) -> None:
+        """Exchange rounds until a solve succeeds on every sample, the radius collapses or the rounds run out."""
+        for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
+            t_round, runs0 = time.perf_counter(), self.evaluator.runs
+            w_start, sigma_start = self.best.w, self.best_sigma
+            result = self.solve_round(round_, w_start, sigma_start)
+            accepted = result.success or result.trial.better_than(self.best)
+            self._record(result, round_, accepted, time.perf_counter() - t_round, self.evaluator.runs - runs0)
+            broken = widen(result.missed, self.blocks)
+            if accepted:
+                self.best = result.trial
+                self.best_sigma = result.sigma if result.success else result.trial.peak
+                if result.boxed:
+                    # a good step that the box stopped: let the next one go further
+                    # (measured on the robust payout: at a fixed 0.025, each of nine
+                    # rounds lowered the peak by only 6 %)
+                    self.radius = min(2.0 * self.radius, TRUST_RADIUS)
+            if result.success:
+                return
+            if not self.best.feasible and not result.limits_met and not result.boxed and not result.missed.any():
+                return  # a limit broken at a point IPOPT could not leave: the limits cannot be met here
+            y_full = result.y_full
+            if not accepted:
+                self.radius *= 0.5
+                if self.radius < MIN_TRUST_RADIUS:
+                    self.history[-1].status = f"Trust_Region_Collapsed ({self.history[-1].status})"
+                    return
+                y_full, _ = self.evaluator.evaluate(self.best.w)
+            # the samples the solve broke (and the rows the rules now pick at the
+            # design the next solve starts from) join the active set
+            self.active = select_rows(self.blocks, y_full, self.active | broken, self.best_sigma)
+        if not self.history[-1].success:
+            self.history[-1].status = f"Exchange_Rounds_Exhausted ({self.history[-1].status})"
+
+    def solve_round(self, round_: int, w_start: np.ndarray, sigma: float | None) -> _Solve:
+        """IPOPT on the active rows from ``w_start``, hard limits then elastic (or the other way round)."""
+        o = self.problem.optimize
+        sigma_start = self.best.peak if sigma is None else sigma
+        # the first solve of a stage starts feasible on its rows: hard limits first.
+        # A later one starts on samples the last solve broke: elastic limits first
+        # (measured: hard limits drifted there in the co-design; elastic ones stalled
+        # on the first solve of a payout stage, which the hard solve met)
+        order = (False, True) if round_ == 1 else (True, False)
+        total_iterations = 0
+        for elastic in order:
+            w_new, sigma_new, stats, slack_left = _solve_rows(
+                self.problem,
+                self.space,
+                self.evaluator,
+                self.blocks,
+                self.active,
+                w_start,
+                sigma,
+                elastic=elastic,
+                radius=self.radius,
+            )
+            total_iterations += int(stats["iter_count"])
+            if str(stats["return_status"]) in IPOPT_SUCCESS:
+                break
+        status = str(stats["return_status"])
+        ipopt_ok = status in IPOPT_SUCCESS
+        limits_met = slack_left <= ELASTIC_TOLERANCE
+        if ipopt_ok and not limits_met:
+            status = "Limits_Not_Met"  # IPOPT converged, but only by breaking a limit
+        y_full, _ = self.evaluator.evaluate(w_new)
+        missed = violated_rows(self.blocks, y_full, sigma_new, o.tol)
+        # a solve that ended on its trust box but no longer lowers the peak has only
+        # moved along a flat direction: it does not need another round
+        boxed = _on_trust_box(self.space, w_start, w_new, self.radius) and (sigma_start - sigma_new) > 1e-4 * sigma_new
+        success = ipopt_ok and limits_met and not missed.any() and not boxed
+        return _Solve(
+            w_new,
+            sigma_new,
+            status,
+            total_iterations,
+            success,
+            limits_met,
+            boxed,
+            missed,
+            self._point(w_new, y_full),
+            y_full,
+        )
+
+    def _record(self, result: _Solve, round_: int, accepted: bool, wall: float, runs: int) -> None:
+        self.history.append(
+            StageRecord(
+                smoothing_factor=self.factor,
+                status=result.status,
+                success=result.success,
+                iterations=result.iterations,
+                objective_g=result.sigma,
+                design=list(map(float, result.w * self.space.scales)),
+                wall_time_s=wall,
+                simulations=runs,
+                failed_simulations=self.evaluator.failures,
+                exchange_round=round_,
+                rows=int(self.active.sum()),
+                trust_radius=self.radius,
+                accepted=accepted,
+            )
+        )
 
 
 HARD_SOLVE_ITERATIONS = 60
@@ -631,124 +499,6 @@ class _Point:
         return self.peak < other.peak * (1 - 1e-9)
 
 
-def _sampled_peak(blocks: list[tuple[str, int, int, float, float]], y: np.ndarray) -> float:
-    """The largest |a_G| / g over every sample of the minimised windows (NaN where IDAS failed)."""
-    values = [np.max(np.abs(y[sl])) for name, sl, _, _ in _blocks_slices(blocks) if name == "objective" and y[sl].size]
-    return float(max(values)) if values else 0.0
-
-
-def _violation(
-    problem: Problem,
-    space: DesignSpace,
-    blocks: list[tuple[str, int, int, float, float]],
-    y: np.ndarray,
-    w: np.ndarray,
-    tol: float,
-) -> float:
-    """The largest violation of any limit at ``w`` (every sample, not only the active ones; the winch rows too).
-
-    In the limits' scaled units; 0 where every limit holds within the tolerance
-    of :func:`violated_rows`, ``inf`` where IDAS failed.
-    """
-    if not np.all(np.isfinite(y)):
-        return float("inf")
-    worst = 0.0
-    slack = max(tol, 1e-6)
-    for name, sl, lo, hi in _blocks_slices(blocks):
-        seg = y[sl]
-        if name == "objective" or seg.size == 0:
-            continue
-        over = np.maximum(lo - seg, seg - hi)
-        worst = max(worst, float(np.max(over)) if np.any(over > slack) else 0.0)
-    rows, lo_rows, hi_rows = _linear_payout_rows(problem, space, w)
-    for r, lo, hi in zip(rows, lo_rows, hi_rows, strict=True):
-        over = max(lo - float(r), float(r) - hi)
-        if over > 1e-9:
-            worst = max(worst, over)
-    return worst
-
-
-NEIGHBOURS = 3
-"""Samples either side of a selected one that are selected with it (a spike moves with the design)."""
-
-
-def _blocks_slices(blocks: list[tuple[str, int, int, float, float]]) -> list[tuple[str, slice, float, float]]:
-    out, offset = [], 0
-    for name, _, n, lo, hi in blocks:
-        out.append((name, slice(offset, offset + n), lo, hi))
-        offset += n
-    return out
-
-
-def _widen(mask: np.ndarray, blocks: list[tuple[str, int, int, float, float]]) -> np.ndarray:
-    """``mask`` with ``NEIGHBOURS`` samples either side of each selected one, within each block."""
-    out = mask.copy()
-    for _, sl, _, _ in _blocks_slices(blocks):
-        seg = mask[sl]
-        grown = seg.copy()
-        for k in range(1, NEIGHBOURS + 1):
-            grown[k:] |= seg[:-k]
-            grown[:-k] |= seg[k:]
-        out[sl] = grown
-    return out
-
-
-def select_rows(
-    blocks: list[tuple[str, int, int, float, float]], y: np.ndarray, keep: np.ndarray, sigma: float | None
-) -> np.ndarray:
-    """The samples the NLP constrains: those near their limits at ``y``, their neighbours, and ``keep``.
-
-    The minimised window keeps every local maximum of |a_G| above half the
-    current peak (or ``sigma``); each other limit keeps the samples within 20 %
-    of its range of the bound (accel 80 % of the limit, stroke within 0.2 S,
-    rest speeds above half the limit, contact forces below 4x the landed
-    threshold, winch speeds within 10 % of a limit). Far samples are left out,
-    so that IPOPT sees hundreds of rows, not tens of thousands (with all of
-    them its barrier outweighed the objective, measured), and every sample is
-    checked again at the solution (:func:`violated_rows`).
-    """
-    chosen = np.zeros(y.size, dtype=bool)
-    for name, sl, lo, hi in _blocks_slices(blocks):
-        seg = y[sl]
-        if seg.size == 0:
-            continue
-        if name == "objective":
-            mag = np.abs(seg)
-            ref = max(float(mag.max()), sigma or 0.0)
-            peaks = np.zeros(seg.size, dtype=bool)
-            peaks[1:-1] = (mag[1:-1] >= mag[:-2]) & (mag[1:-1] >= mag[2:])
-            peaks[[0, -1]] = True
-            pick = peaks & (mag >= 0.5 * ref)
-        elif name == "accel_limit":
-            pick = np.abs(seg) >= 0.8 * hi
-        elif name.startswith("stroke"):
-            pick = seg >= hi - 0.2
-        elif name.startswith("rest_speed"):
-            pick = np.abs(seg) >= 0.5
-        elif name.startswith("landed"):
-            pick = seg <= 4.0 * lo
-        elif name == "winch_speed":
-            pick = (seg >= hi - 0.1) | (seg <= lo + 0.1)
-        else:
-            pick = np.ones(seg.size, dtype=bool)
-        chosen[sl] = pick
-    return _widen(chosen, blocks) | keep
-
-
-def violated_rows(
-    blocks: list[tuple[str, int, int, float, float]], y: np.ndarray, sigma: float, tol: float
-) -> np.ndarray:
-    """Samples (of all, not only the active ones) that break their limit at the solution by more than ``tol``."""
-    bad = np.zeros(y.size, dtype=bool)
-    for name, sl, lo, hi in _blocks_slices(blocks):
-        seg = y[sl]
-        if name == "objective":
-            bad[sl] = np.abs(seg) > sigma * (1 + 1e-3) + tol
-        else:
-            bad[sl] = (seg < lo - max(tol, 1e-6)) | (seg > hi + max(tol, 1e-6))
-    return bad
-
-
 ELASTIC_WEIGHT = 10.0
 """Penalty on a block's largest violation (in its scaled units) against sigma (in g).
 
@@ -769,7 +519,7 @@ def _solve_rows(
     problem: Problem,
     space: DesignSpace,
     evaluator: LandingEvaluator,
-    blocks: list[tuple[str, int, int, float, float]],
+    blocks: list[Block],
     active: np.ndarray,
     w: np.ndarray,
     sigma: float | None,
@@ -791,13 +541,14 @@ def _solve_rows(
     g_parts, lbg, ubg = [], [], []
     slacks, slack0 = [], []
     offset = 0
-    for name, sl, lo, hi in _blocks_slices(blocks):
+    for block, sl in block_slices(blocks):
+        lo, hi = block.lower, block.upper
         sel = active[sl]
         n = int(sel.sum())
         if n == 0:
             continue
         part = y[offset : offset + n]
-        if name == "objective":
+        if block.is_objective:
             g_parts += [part - sv, part + sv]
             lbg += [-np.inf] * n + [0.0] * n
             ubg += [0.0] * n + [np.inf] * n
@@ -806,7 +557,7 @@ def _solve_rows(
             lbg += [lo] * n
             ubg += [hi] * n
         else:
-            slack = ca.MX.sym(f"slack_{name}")
+            slack = ca.MX.sym(f"slack_{block.name}")
             slacks.append(slack)
             start = y0_full[sl][sel]
             slack0.append(max(0.0, float(np.max(start - hi)), float(np.max(lo - start))) + 1e-6)
@@ -819,7 +570,7 @@ def _solve_rows(
                 lbg += [lo] * n
                 ubg += [np.inf] * n
         offset += n
-    rows, lo_rows, hi_rows = _linear_payout_rows(problem, space, wv)
+    rows, lo_rows, hi_rows = linear_rows(problem, space, wv)
     g_parts += rows
     lbg += lo_rows
     ubg += hi_rows
@@ -836,14 +587,15 @@ def _solve_rows(
         opts["ipopt"]["max_iter"] = min(HARD_SOLVE_ITERATIONS, o.max_iterations)
     solver = ca.nlpsol("design", "ipopt", nlp, opts)
     peak0 = evaluator.peak(w)
-    s0 = min(max(peak0, sigma or 0.0), o.accel_limit / GRAVITY * (1 - 1e-3))
+    sigma_max = evaluator.objective.upper_bound(problem)
+    s0 = min(max(peak0, sigma or 0.0), sigma_max * (1 - 1e-3))
     lo, hi = _trust_box(space, w, radius)
     n_s = len(slacks)
     try:
         sol = solver(
             x0=np.concatenate([w, [s0], slack0]),
             lbx=np.concatenate([lo, [0.0], np.zeros(n_s)]),
-            ubx=np.concatenate([hi, [o.accel_limit / GRAVITY], np.full(n_s, np.inf)]),
+            ubx=np.concatenate([hi, [sigma_max], np.full(n_s, np.inf)]),
             lbg=np.array(lbg),
             ubg=np.array(ubg),
         )

@@ -30,6 +30,7 @@ from ..errors import SolverError
 from ..solvers.hybrid import simulate_hybrid
 from ..solvers.results import LandingResult
 from ..solvers.simulate import simulate
+from .catalogue import objective_for
 from .optimizer import SolveResult, solve_design
 from .space import DesignSpace, design_space, prepare, scenario_shifts, time_shifted
 from .verification import (
@@ -156,11 +157,7 @@ class DesignStudy:
     def to_json_dict(self) -> dict[str, Any]:
         """The JSON result (SI): ``design``, ``metrics``, ``baseline_metrics``, ``constraints_ok``, ``solver``, ..."""
         best = self.best
-        objective_name = (
-            "peak |a_G| from the first touchdown on"
-            if self.kind == "size_isolator"
-            else "peak |a_G| over the whole run"
-        )
+        objective_name = objective_for(self.problem).description(self.problem)
         base_obj = objective_value(self.problem, self.baseline.smooth)
         out: dict[str, Any] = {
             "kind": self.kind,

@@ -46,9 +46,7 @@ def body_geometry(P: dict[str, Any], z1: Any, theta: Any) -> BodyGeometry:
     )
 
 
-def rope_stiffness(
-    length_dependent: bool, P: dict[str, Any], payout: Any, rate: Any
-) -> tuple[Any, Any, Any]:
+def rope_stiffness(length_dependent: bool, P: dict[str, Any], payout: Any, rate: Any) -> tuple[Any, Any, Any]:
     """Rope stiffness ``n E A / l(t)`` (N/m), its rate (N/m/s) and its value at t = 0.
 
     ``l(t) = l_R0 + payout``; with ``length_dependent`` false the stiffness stays at its t = 0 value.

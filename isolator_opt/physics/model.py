@@ -58,7 +58,6 @@ input names its own, :mod:`isolator_opt.physics.inputs`).
 consistent initial state, forces, equations of motion, outputs.
 """
 
-
 from __future__ import annotations
 
 import functools

@@ -68,9 +68,7 @@ def output_grid(duration: float, output_interval: float) -> np.ndarray:
 # --------------------------------------------------------------------------- IDAS
 
 
-def idas_options(
-    reltol: float, abstol: float, max_num_steps: int, jit: bool, n_algebraic: int = 2
-) -> dict[str, Any]:
+def idas_options(reltol: float, abstol: float, max_num_steps: int, jit: bool, n_algebraic: int = 2) -> dict[str, Any]:
     """IDAS options for the landing DAE (8 states: heave, tilt, two plunger gaps and their rates).
 
     Parameters

@@ -1,0 +1,516 @@
+"""The design problem's objectives and limits: one catalogue entry each.
+
+The evaluator (NLP rows and their Jacobian), the row exchange (which samples
+enter the NLP, which broke their limit) and the verification of a design on
+an independent re-simulation all read the same entries:
+
+- an :class:`Objective` says which output is minimised (its peak magnitude
+  over a window of the run), in which scale, from which sample on, and its
+  value on a re-simulation;
+- a :class:`Limit` says which output is bounded, per component (B, C), in
+  which scale and bounds, on which samples, which samples the NLP keeps
+  (the row-selection rule), any constraints linear in the design (the
+  winch's acceleration), and how it is checked on a re-simulation.
+
+Bounds in the NLP are in scaled units (output / scale, O(1)); the checks of
+a re-simulation report SI values against SI limits (or fractions, where the
+unit says so), as the JSON shows them. A new entry is one object passed to
+:func:`register_limit` or :func:`register_objective`; ``optimize.objective``
+chooses the objective by name. Nothing here integrates, prints or plots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..config import GRAVITY, Problem
+from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
+
+if TYPE_CHECKING:
+    from .space import DesignSpace
+
+__all__ = [
+    "LIMITS",
+    "OBJECTIVES",
+    "ConstraintCheck",
+    "Limit",
+    "Objective",
+    "SampleWindows",
+    "Tolerances",
+    "objective_for",
+    "register_limit",
+    "register_objective",
+]
+
+
+# --------------------------------------------------------------------------- checks
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """How far a re-simulation may differ from the optimiser's model and still count as satisfying a limit.
+
+    ``accel`` is relative to the acceleration limit; ``stroke`` in m;
+    ``speed`` relative to the rest speed. The tight IDAS re-simulation
+    differs from the optimiser's samples only by the sampling (a 5 ms grid
+    against refinement windows: a slow stroke maximum moves by ~1e-5 m); the
+    hybrid method differs by the model (rigid contacts): peaks within 1-2 %
+    and strokes within 1 mm of the smooth DAE (measured).
+    """
+
+    accel: float
+    stroke: float
+    speed: float
+
+
+@dataclass(frozen=True)
+class ConstraintCheck:
+    """One constraint on one re-simulation."""
+
+    name: str
+    value: float
+    limit: float
+    sense: str
+    """"<=" or ">=": how ``value`` must compare with ``limit``"""
+    unit: str
+    ok: bool
+
+    @classmethod
+    def of(cls, name: str, value: float, limit: float, sense: str, unit: str, slack: float) -> ConstraintCheck:
+        """The check ``value <= limit + slack`` (``sense`` "<=") or ``value >= limit - slack``."""
+        ok = value <= limit + slack if sense == "<=" else value >= limit - slack
+        return cls(name, float(value), float(limit), sense, unit, bool(ok))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data."""
+        return asdict(self)
+
+
+# --------------------------------------------------------------------------- entries
+
+
+@dataclass(frozen=True)
+class SampleWindows:
+    """The samples of one scenario's run on the optimiser's grid that the entries' rows are taken from."""
+
+    t: np.ndarray
+    """s, the grid"""
+    objective_start: int
+    """first sample of the minimised window"""
+    coarse: np.ndarray
+    """every ``optimize.stroke_sample_interval`` (and the last sample)"""
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What the design minimises: the peak of ``|output[component]| / scale`` over a window of the run.
+
+    Attributes
+    ----------
+    name : str
+        ``optimize.objective``.
+    output, component : str, int
+        The model output (:data:`isolator_opt.solvers.sensitivity.SENSITIVITY_OUTPUTS`) and its row.
+    scale : callable
+        ``(problem) -> SI per scaled unit`` (g for an acceleration).
+    upper_bound : callable
+        ``(problem) -> bound on the scaled peak`` (the epigraph variable), inf for none.
+    window_start : callable
+        ``(problem, t, values) -> index`` of the first minimised sample of a
+        run (``values``: the run's outputs by name, arrays of shape (rows, N)).
+    value : callable
+        ``(problem, result) -> SI value`` of the minimised quantity on a re-simulation (None: not defined there).
+    description : callable
+        ``(problem) -> text`` for reports.
+    unit : str
+        SI unit of ``value``.
+    """
+
+    name: str
+    output: str
+    component: int
+    scale: Callable[[Problem], float]
+    upper_bound: Callable[[Problem], float]
+    window_start: Callable[[Problem, np.ndarray, dict[str, np.ndarray]], int]
+    value: Callable[[Problem, LandingResult], float | None]
+    description: Callable[[Problem], str]
+    unit: str
+
+    @staticmethod
+    def select(mag_seg: np.ndarray, sigma: float | None) -> np.ndarray:
+        """The samples the NLP keeps: every local maximum of ``|y|`` above half the peak (or ``sigma``)."""
+        mag = np.abs(mag_seg)
+        ref = max(float(mag.max()), sigma or 0.0)
+        peaks = np.zeros(mag.size, dtype=bool)
+        peaks[1:-1] = (mag[1:-1] >= mag[:-2]) & (mag[1:-1] >= mag[2:])
+        peaks[[0, -1]] = True
+        return peaks & (mag >= 0.5 * ref)
+
+
+@dataclass(frozen=True)
+class Limit:
+    """One limit of the design: sampled rows of an output (if any), rows linear in the design, a check.
+
+    Attributes
+    ----------
+    name : str
+        The NLP block's name (``<name>_B``, ``<name>_C`` for two components).
+    applies : callable
+        ``(problem) -> bool``: whether the limit is part of this design problem.
+    output : str or None
+        The bounded model output; None: no sampled rows (a check of the re-simulation only).
+    components : tuple of int
+        Rows of the output (0: B, 1: C for a pair), one block each.
+    scale : callable
+        ``(problem, component) -> SI per scaled unit``.
+    bounds : callable
+        ``(problem) -> (lower, upper)`` in scaled units.
+    rows : callable
+        ``(problem, windows) -> sample indices`` (:class:`SampleWindows`).
+    select : callable
+        ``(scaled values, lower, upper) -> mask`` of the samples the NLP keeps.
+    linear : callable or None
+        ``(problem, space, w) -> (rows, lower, upper)``: constraints linear in the design.
+    check : callable or None
+        ``(problem, result, tolerances) -> [ConstraintCheck]`` on a re-simulation.
+    """
+
+    name: str
+    applies: Callable[[Problem], bool]
+    output: str | None = None
+    components: tuple[int, ...] = (0,)
+    scale: Callable[[Problem, int], float] | None = None
+    bounds: Callable[[Problem], tuple[float, float]] | None = None
+    rows: Callable[[Problem, SampleWindows], np.ndarray] | None = None
+    select: Callable[[np.ndarray, float, float], np.ndarray] | None = None
+    linear: Callable[[Problem, DesignSpace, Any], tuple[list[Any], list[float], list[float]]] | None = None
+    check: Callable[[Problem, LandingResult, Tolerances], list[ConstraintCheck]] | None = None
+
+    def block_names(self) -> list[str]:
+        """The NLP blocks of this limit (one per component), or [] without sampled rows."""
+        if self.output is None:
+            return []
+        if len(self.components) == 1:
+            return [self.name]
+        return [f"{self.name}_{'BC'[c]}" for c in self.components]
+
+
+OBJECTIVES: dict[str, Objective] = {}
+"""Objectives by ``optimize.objective``."""
+
+LIMITS: list[Limit] = []
+"""Limits in the order of the NLP's blocks and of the verification's checks."""
+
+
+def register_objective(objective: Objective) -> Objective:
+    """Add ``objective`` to :data:`OBJECTIVES` (replacing one of the same name); returns it."""
+    OBJECTIVES[objective.name] = objective
+    return objective
+
+
+def register_limit(limit: Limit) -> Limit:
+    """Append ``limit`` to :data:`LIMITS` (replacing one of the same name in its place); returns it."""
+    for k, existing in enumerate(LIMITS):
+        if existing.name == limit.name:
+            LIMITS[k] = limit
+            return limit
+    LIMITS.append(limit)
+    return limit
+
+
+def objective_names() -> tuple[str, ...]:
+    """The registered objectives' names (the choices of ``optimize.objective``)."""
+    return tuple(OBJECTIVES)
+
+
+def objective_for(problem: Problem) -> Objective:
+    """The objective ``problem.optimize.objective`` names."""
+    return OBJECTIVES[problem.optimize.objective]
+
+
+# --------------------------------------------------------------------------- the built-in entries
+
+
+def _always(_: Problem) -> bool:
+    return True
+
+
+def _payout_designed(problem: Problem) -> bool:
+    """The payout is part of the design (its winch limits and landing horizon apply)."""
+    return problem.optimize.kind != "size_isolator"
+
+
+def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, np.ndarray]) -> int:
+    """From ``touchdown_lead`` before the first touchdown when only the isolators are designed, else from 0.
+
+    The start transient does not depend on the isolators; the payout acts on it.
+    """
+    o = problem.optimize
+    if _payout_designed(problem):
+        return 0
+    weights = np.array(problem.plunger_weights)
+    down = np.any(values["platform_force"] > CONTACT_FRACTION * weights[:, None], axis=0)
+    first = int(np.argmax(down)) if down.any() else t.size - 1
+    return int(np.searchsorted(t, t[first] - o.touchdown_lead))
+
+
+PEAK_ACCEL = register_objective(
+    Objective(
+        name="peak_accel",
+        output="a_G",
+        component=0,
+        scale=lambda problem: GRAVITY,
+        upper_bound=lambda problem: problem.optimize.accel_limit / GRAVITY,
+        window_start=_first_touchdown_window,
+        value=lambda problem, result: (
+            result.metrics.peak_abs_accel_landing if not _payout_designed(problem) else result.metrics.peak_abs_accel
+        ),
+        description=lambda problem: (
+            "peak |a_G| from the first touchdown on"
+            if not _payout_designed(problem)
+            else "peak |a_G| over the whole run"
+        ),
+        unit="m/s2",
+    )
+)
+
+
+def _bound_check(name: str, values: np.ndarray, limit: float, sense: str, unit: str, slack: float) -> ConstraintCheck:
+    """``max(values) <= limit`` or ``min(values) >= limit`` (``sense``), within ``slack``."""
+    value = float(np.max(values)) if sense == "<=" else float(np.min(values))
+    return ConstraintCheck.of(name, value, limit, sense, unit, slack)
+
+
+def _accel_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    o = problem.optimize
+    return [
+        ConstraintCheck.of(
+            "peak |a_G| over the run",
+            result.metrics.peak_abs_accel,
+            o.accel_limit,
+            "<=",
+            "m/s2",
+            tol.accel * o.accel_limit,
+        )
+    ]
+
+
+def _landed_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    landed = result.metrics.landing_times
+    return [ConstraintCheck.of("both plungers landed", float(all(x is not None for x in landed)), 1.0, ">=", "-", 0.0)]
+
+
+def _stroke_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    limit = problem.isolator.stroke - problem.optimize.stroke_margin
+    return [
+        ConstraintCheck.of(f"stroke {name}", result.metrics.max_stroke[i], limit, "<=", "m", tol.stroke)
+        for i, name in enumerate("BC")
+    ]
+
+
+def _endstop_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    return [ConstraintCheck.of("end stop reached", float(any(result.metrics.endstop_hit)), 0.0, "<=", "-", 0.0)]
+
+
+def _rest_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    o = problem.optimize
+    t = result.t
+    last = t >= t[-1] - o.rest_window
+    corner = float(np.max(np.abs(result.outputs["attach_velocity"][:, last])))
+    name = f"corner speed over the last {o.rest_window:g} s"
+    return [ConstraintCheck.of(name, corner, o.rest_speed, "<=", "m/s", tol.speed * o.rest_speed)]
+
+
+def _rope_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    weight = problem.total_mass * GRAVITY
+    value = float(result.outputs["rope_tension"][-1]) / weight
+    return [ConstraintCheck.of("rope tension at the end", value, SLACK_TENSION_FRACTION, "<=", "of the weight", 0.0)]
+
+
+def _platform_end_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    weights = np.array(problem.plunger_weights)
+    end_force = result.outputs["platform_force"][:, -1] / weights
+    return [
+        _bound_check(
+            "platform force at the end (least)", end_force, CONTACT_FRACTION, ">=", "of the plunger weight", 0.0
+        )
+    ]
+
+
+def _horizon_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    o = problem.optimize
+    weights = np.array(problem.plunger_weights)
+    after = result.t >= o.landing_horizon
+    least = float(np.min(result.outputs["platform_force"][:, after] / weights[:, None])) if after.any() else 0.0
+    name = f"platform force from {o.landing_horizon:g} s (least)"
+    return [ConstraintCheck.of(name, least, CONTACT_FRACTION, ">=", "of the plunger weight", 0.0)]
+
+
+def _winch_speed_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    o = problem.optimize
+    v = result.outputs["release_velocity"]
+    return [
+        _bound_check("winch speed (max)", v, o.winch_speed_max, "<=", "m/s", 1e-9),
+        _bound_check("winch speed (min)", v, o.winch_speed_min, ">=", "m/s", 1e-9),
+    ]
+
+
+def _winch_accel_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    o = problem.optimize
+    t, v = result.t, result.outputs["release_velocity"]
+    rate = np.abs(np.diff(v) / np.diff(t)) if t.size > 1 else np.zeros(1)
+    finite = np.isfinite(rate)
+    return [
+        ConstraintCheck.of(
+            "winch acceleration (max)",
+            float(rate[finite].max()),
+            o.winch_accel_max,
+            "<=",
+            "m/s2",
+            1e-3 * o.winch_accel_max,
+        )
+    ]
+
+
+def _winch_accel_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[list[Any], list[float], list[float]]:
+    """Winch acceleration limits between payout nodes, as constraints linear in the design ``w``."""
+    o = problem.optimize
+    rows: list[Any] = []
+    lo: list[float] = []
+    hi: list[float] = []
+    if not space.payout_times:
+        return rows, lo, hi
+    v = space.payout_velocity_terms(w)
+    h = o.payout_node_interval
+    rate: list[Any] = [(v[k + 1] - v[k]) / h for k in range(len(v) - 1)]
+    if space.has("payout_gain"):
+        # |dv/dt| <= |v_sched'| + |k| max|d2z_f/dt2| <= a_max: both signs of both terms
+        g = w[space.names.index("payout_gain")] * problem.sea.acceleration_bound
+        for r in rate:
+            for sign in (1.0, -1.0):
+                rows += [r + sign * g]
+                lo.append(-o.winch_accel_max)
+                hi.append(o.winch_accel_max)
+        if not rate:
+            rows.append(g)
+            lo.append(-o.winch_accel_max)
+            hi.append(o.winch_accel_max)
+    else:
+        rows += rate
+        lo += [-o.winch_accel_max] * len(rate)
+        hi += [o.winch_accel_max] * len(rate)
+    return rows, lo, hi
+
+
+def _winch_scale(problem: Problem) -> float:
+    o = problem.optimize
+    return max(abs(o.winch_speed_min), abs(o.winch_speed_max))
+
+
+def _near_upper(width: float) -> Callable[[np.ndarray, float, float], np.ndarray]:
+    def select(seg: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        return seg >= hi - width
+
+    return select
+
+
+def _everything(seg: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    return np.ones(seg.size, dtype=bool)
+
+
+for _limit in (
+    # |a_G| <= the limit outside the minimised window (inside it, sigma <= the limit bounds it)
+    Limit(
+        name="accel_limit",
+        applies=_always,
+        output="a_G",
+        scale=lambda problem, i: GRAVITY,
+        bounds=lambda problem: (-problem.optimize.accel_limit / GRAVITY, problem.optimize.accel_limit / GRAVITY),
+        rows=lambda problem, w: np.arange(0, w.objective_start),
+        select=lambda seg, lo, hi: np.abs(seg) >= 0.8 * hi,
+        check=_accel_check,
+    ),
+    Limit(name="both_landed", applies=_always, check=_landed_check),
+    # no end-stop impact: the compression stays below the stroke minus the margin
+    Limit(
+        name="stroke",
+        applies=_always,
+        output="delta",
+        components=(0, 1),
+        scale=lambda problem, i: problem.isolator.stroke,
+        bounds=lambda problem: (-np.inf, 1.0 - problem.optimize.stroke_margin / problem.isolator.stroke),
+        rows=lambda problem, w: w.coarse,
+        select=_near_upper(0.2),
+        check=_stroke_check,
+    ),
+    Limit(name="end_stop", applies=_always, check=_endstop_check),
+    # at rest on the isolators: corner speeds over the last rest window
+    Limit(
+        name="rest_speed",
+        applies=_always,
+        output="attach_velocity",
+        components=(0, 1),
+        scale=lambda problem, i: problem.optimize.rest_speed,
+        bounds=lambda problem: (-1.0, 1.0),
+        rows=lambda problem, w: w.coarse[w.t[w.coarse] >= w.t[-1] - problem.optimize.rest_window],
+        select=lambda seg, lo, hi: np.abs(seg) >= 0.5,
+        check=_rest_check,
+    ),
+    # and the rope slack at the end
+    Limit(
+        name="rope_slack",
+        applies=_always,
+        output="rope_tension",
+        scale=lambda problem, i: problem.total_mass * GRAVITY,
+        bounds=lambda problem: (-np.inf, SLACK_TENSION_FRACTION),
+        rows=lambda problem, w: np.array([w.t.size - 1]),
+        select=_everything,
+        check=_rope_check,
+    ),
+    Limit(name="platform_at_end", applies=_always, check=_platform_end_check),
+    # both plungers on the platform from the landing horizon on (payout designs: the payout decides when)
+    Limit(
+        name="landed",
+        applies=_payout_designed,
+        output="platform_force",
+        components=(0, 1),
+        scale=lambda problem, i: problem.plunger_weights[i],
+        bounds=lambda problem: (CONTACT_FRACTION, np.inf),
+        rows=lambda problem, w: w.coarse[w.t[w.coarse] >= problem.optimize.landing_horizon],
+        select=lambda seg, lo, hi: seg <= 4.0 * lo,
+        check=_horizon_check,
+    ),
+    Limit(
+        name="winch_speed",
+        applies=_payout_designed,
+        output="release_velocity",
+        scale=lambda problem, i: _winch_scale(problem),
+        bounds=lambda problem: (
+            problem.optimize.winch_speed_min / _winch_scale(problem),
+            problem.optimize.winch_speed_max / _winch_scale(problem),
+        ),
+        rows=lambda problem, w: w.coarse,
+        select=lambda seg, lo, hi: (seg >= hi - 0.1) | (seg <= lo + 0.1),
+        check=_winch_speed_check,
+    ),
+    Limit(name="winch_accel", applies=_payout_designed, linear=_winch_accel_rows, check=_winch_accel_check),
+):
+    register_limit(_limit)
+
+
+def applicable_limits(problem: Problem) -> list[Limit]:
+    """The limits of ``problem``'s design problem, in catalogue order."""
+    return [limit for limit in LIMITS if limit.applies(problem)]
+
+
+def checks_of(problem: Problem, result: LandingResult, tolerances: Tolerances) -> list[ConstraintCheck]:
+    """Every check of ``problem``'s limits on ``result`` (a re-simulation), in catalogue order."""
+    out: list[ConstraintCheck] = []
+    for limit in applicable_limits(problem):
+        if limit.check is not None:
+            out += limit.check(problem, result, tolerances)
+    return out
