@@ -103,6 +103,7 @@ class EventFunctions:
 
 
 def radau(segment: Segment, t0: float, y0: np.ndarray, t1: float, rtol: float, atol: float, **kw: Any) -> Radau:
+    """scipy's Radau on ``segment``'s right-hand side with its CasADi Jacobian, from ``(t0, y0)`` to ``t1``."""
     return Radau(segment.fun, t0, y0, t1, rtol=rtol, atol=atol, jac=segment.jac, **kw)
 
 
