@@ -17,16 +17,16 @@ def test_parallel_equals_serial(paper: Problem) -> None:
     problems = sea_grid(_short(paper), [0.2, 0.4], [0.08, 0.12])
     serial = run_sweep(problems, workers=1)
     parallel = run_sweep(problems, workers=2, chunk_size=1)
-    assert [o["metrics"] for o in serial] == [o["metrics"] for o in parallel]  # same equations, same numbers
-    assert all(o["ok"] for o in serial)
+    assert [o.metrics for o in serial] == [o.metrics for o in parallel]  # same equations, same numbers
+    assert all(o.ok for o in serial)
 
 
 def test_failure_is_recorded_and_the_sweep_goes_on(paper: Problem) -> None:
     good = _short(paper)
     bad = good.replace(solver={"max_num_steps": 3, "retry_tighter": False})
     outcomes = run_sweep([good, bad, good], workers=1)
-    assert [o["ok"] for o in outcomes] == [True, False, True]
-    assert outcomes[1]["status"] == "IDA_TOO_MUCH_WORK"
+    assert [o.ok for o in outcomes] == [True, False, True]
+    assert outcomes[1].status == "IDA_TOO_MUCH_WORK" and outcomes[1].metrics is None
     grid = metric_grid(outcomes, "peak_accel", (3,))
     assert np.isnan(grid[1]) and np.isfinite(grid[[0, 2]]).all()
 
@@ -35,7 +35,7 @@ def test_outcome_matches_simulate(paper: Problem) -> None:
     from isolator_opt.solvers.simulate import simulate
 
     pb = _short(paper)
-    assert landing_outcome(pb)["metrics"] == simulate(pb, outputs="metrics").metrics.to_dict()
+    assert landing_outcome(pb).metrics == simulate(pb, outputs="metrics").metrics
     # and the metrics-only outputs change no metric against the full outputs
     assert simulate(pb, outputs="metrics").metrics == simulate(pb).metrics
 

@@ -494,7 +494,7 @@ def run_sweep_benchmark(
     run_sweep(subset[:1], workers=1)
     serial_outcomes, serial_s = _timed(lambda: run_sweep(subset, workers=1))
     parallel_outcomes, parallel_s = _timed(lambda: run_sweep(subset, workers=workers))
-    same = [o.get("metrics") for o in serial_outcomes] == [o.get("metrics") for o in parallel_outcomes]
+    same = [o.metrics for o in serial_outcomes] == [o.metrics for o in parallel_outcomes]
     full = sea_grid(base, amplitudes, frequencies)
     outcomes, full_s = _timed(lambda: run_sweep(full, workers=workers))
     return {
@@ -503,10 +503,11 @@ def run_sweep_benchmark(
         "workers": workers,
         "wall_s": full_s,
         "per_landing_ms": 1e3 * full_s / len(full),
-        "in_worker_mean_ms": 1e3 * float(np.mean([o["wall_time_s"] for o in outcomes])),
-        "failed": sum(not o["ok"] for o in outcomes),
-        "retried": sum(1 for o in outcomes if o["ok"] and o.get("retried")),
-        "resumed": sum(1 for o in outcomes if o["ok"] and (o.get("retried") or {}).get("mode") == "resumed"),
+        "in_worker_mean_ms": 1e3 * float(np.mean([o.wall_time_s for o in outcomes])),
+        "failed": sum(not o.ok for o in outcomes),
+        "retried": sum(1 for o in outcomes if o.ok and o.retried),
+        "resumed": sum(1 for o in outcomes if o.ok and (o.retried or {}).get("mode") == "resumed"),
+        "solver_messages": sum(len(o.solver_messages) for o in outcomes),
         "speedup": {
             "landings": len(subset),
             "serial_s": serial_s,
@@ -528,7 +529,7 @@ def format_sweep_benchmark(report: dict[str, Any]) -> str:
             f"{report['wall_s']:.1f} s with {report['workers']} processes = {report['per_landing_ms']:.1f} ms per "
             f"landing ({report['in_worker_mean_ms']:.1f} ms inside a worker); {report['failed']} failed, "
             f"{report['retried']} needed tighter tolerances ({report['resumed']} resumed from just before the"
-            " failure, the rest re-run)",
+            f" failure, the rest re-run); SUNDIALS wrote {report['solver_messages']} line(s) to stderr (captured)",
             f"parallel speed-up on {sp['landings']} landings: {sp['serial_s']:.2f} s serial / {sp['parallel_s']:.2f} s "
             f"= {sp['speedup']:.2f}x (results identical: {sp['identical_results']})",
             f"target: {report['target']['landings']} landings under {report['target']['wall_s']:.0f} s: "

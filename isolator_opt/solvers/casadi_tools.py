@@ -9,8 +9,8 @@ Everything here is safe to use from several threads of one process:
   the source a unique name and deletes it itself; nothing changes the
   process's working directory (which other threads may rely on). The working
   directory must be writable while an integrator is compiled
-  (:class:`JitUnavailable` otherwise). Compiled objects go to a temporary
-  directory per process (:func:`jit_directory`), removed at exit.
+  (:class:`JitUnavailable` otherwise). Compiled objects go to a directory
+  per process (:func:`jit_directory`), cleaned up when the process ends.
 - **One buffer per thread.** A :class:`BufferedFunction` owns its input and
   output memory, so one instance must not be called from two threads at once.
   The solvers cache their CasADi Functions per process (building and
@@ -153,22 +153,50 @@ _JIT_LOCK = threading.Lock()
 
 
 def jit_directory() -> str:
-    """This process's temporary directory for compiled code.
+    """This process's directory for compiled code, under ``<tmp>/isolator_opt_jit-<user>/``.
 
-    casadi removes what it compiled there when the process exits normally; in
-    a worker process of a pool (which exits without that) the directory is
-    removed by multiprocessing's finalizers.
+    casadi removes what it compiled there when the process exits normally
+    (its C++ destructors; the empty directory stays); in a worker process of
+    a pool, which exits without that, multiprocessing's finalizers remove the
+    directory. A new directory's creation removes those of processes that no
+    longer run (POSIX), so that nothing accumulates.
     """
     pid = os.getpid()
     with _JIT_LOCK:
         if pid not in _JIT_DIRECTORIES:
-            path = tempfile.mkdtemp(prefix="isolator_opt_jit_")
+            parent = os.path.join(tempfile.gettempdir(), f"isolator_opt_jit-{_user()}")
+            os.makedirs(parent, mode=0o700, exist_ok=True)
+            _remove_stale(parent)
+            path = tempfile.mkdtemp(prefix=f"{pid}-", dir=parent)
             _JIT_DIRECTORIES[pid] = path
             if multiprocessing.parent_process() is not None:
                 # a pool's worker leaves by os._exit, past casadi's own clean-up of its compiled
                 # files (C++ destructors); multiprocessing's finalizers still run there
                 multiprocessing.util.Finalize(None, shutil.rmtree, args=(path, True), exitpriority=0)
         return _JIT_DIRECTORIES[pid]
+
+
+def _user() -> str:
+    try:
+        return str(os.getuid())
+    except AttributeError:  # not POSIX
+        return os.environ.get("USERNAME", "user")
+
+
+def _remove_stale(parent: str) -> None:
+    """Remove the directories of processes that have ended (``<pid>-...`` with no such process)."""
+    if os.name != "posix":
+        return  # os.kill(pid, 0) is a probe only on POSIX
+    for entry in os.listdir(parent):
+        head = entry.partition("-")[0]
+        if not head.isdigit():
+            continue
+        try:
+            os.kill(int(head), 0)
+        except ProcessLookupError:
+            shutil.rmtree(os.path.join(parent, entry), ignore_errors=True)
+        except OSError:
+            pass  # alive (another user's) or unknowable: leave it
 
 
 def jit_options(flags: tuple[str, ...] = ("-O3",)) -> dict[str, Any]:

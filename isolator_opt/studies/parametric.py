@@ -103,14 +103,14 @@ def damping_sweep(
         part = outcomes[k * n : (k + 1) * n]
         peak[law] = metric_grid(part, "peak_accel", (n,))
         landing[law] = metric_grid(part, "peak_accel_landing", (n,))
-        hit[law] = np.array([bool(o["ok"] and any(o["metrics"]["endstop_hit"])) for o in part])
+        hit[law] = np.array([bool(o.ok and any(o.metrics.endstop_hit)) for o in part])
     return DampingSweep(
         damping=damping,
         stiffness=stiffness,
         peak_accel=peak,
         peak_accel_landing=landing,
         endstop_hit=hit,
-        failures=sum(not o["ok"] for o in outcomes),
+        failures=sum(not o.ok for o in outcomes),
     )
 
 
@@ -137,7 +137,7 @@ def sea_state_sweep(
         outcomes = run_sweep(problems, workers=workers, on_progress=on_progress)
         peak[law] = metric_grid(outcomes, "peak_accel", shape)
         landing[law] = metric_grid(outcomes, "peak_accel_landing", shape)
-        failures += sum(not o["ok"] for o in outcomes)
+        failures += sum(not o.ok for o in outcomes)
     return SeaStateSweep(
         amplitudes=amplitudes,
         frequencies=frequencies,

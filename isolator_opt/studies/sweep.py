@@ -1,24 +1,35 @@
-"""Sweeps: many landings of one model structure, in parallel processes.
+"""Sweeps: many landings of one model structure, on any executor (local processes by default).
 
 A sweep is a list of problems that differ in their numbers (sea state,
 isolator, payout), so that every worker builds the model and its integrators
 once and reuses them. Each landing is simulated with ``outputs="metrics"``;
-its outcome is a plain dict (picklable, JSON-able): the metrics, or the IDAS
-status of a failure. A failure never stops the sweep: it is recorded and the
-sweep goes on (casadi's mapped calls would raise for the whole batch).
+its outcome is a :class:`LandingOutcome` (picklable, JSON-able): the
+metrics, or the IDAS status of a failure. A failure never stops the sweep:
+it is recorded and the sweep goes on (casadi's mapped calls would raise for
+the whole batch). What SUNDIALS writes to stderr from C during a landing is
+captured into its outcome, not printed.
+
+**The executor seam.** :func:`run_sweep` sends chunks of landings to any
+object with the :class:`concurrent.futures.Executor` interface (``submit``
+returning futures): by default a :class:`~concurrent.futures.ProcessPoolExecutor`
+it starts itself, or one the caller passes (a thread pool, a Dask client's
+``get_executor()``, ...). A worker may be a process or a thread: the solvers
+keep one CasADi buffer per thread and build compiled code without changing
+the working directory (:mod:`isolator_opt.solvers.casadi_tools`). Threads
+share one interpreter, so a thread pool gives correct results but little
+speed-up; processes are the way to use several cores.
 
 Nothing here prints: progress is reported through a callback, which the CLI
-connects to a progress bar. The same ``landing_outcome`` function is what a
-Dask cluster would map over the points.
+connects to a progress bar.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -26,7 +37,19 @@ import numpy as np
 from ..config import Problem
 from ..errors import SolverError
 from ..physics.inputs import SinusoidSea
+from ..solvers.casadi_tools import captured_c_stderr
+from ..solvers.results import LandingMetrics
 from ..solvers.simulate import simulate
+
+__all__ = [
+    "LandingOutcome",
+    "default_workers",
+    "landing_outcome",
+    "metric_grid",
+    "run_sweep",
+    "sea_grid",
+    "sweep_settings",
+]
 
 
 def sweep_settings(problem: Problem) -> Problem:
@@ -40,36 +63,85 @@ def sweep_settings(problem: Problem) -> Problem:
     return problem.replace(solver={"jit": True, "refine_contacts": False, "refine_extremes": 1})
 
 
-def landing_outcome(problem: Problem) -> dict[str, Any]:
+@dataclass(frozen=True)
+class LandingOutcome:
+    """One landing of a sweep: its metrics, or why it failed.
+
+    Attributes
+    ----------
+    ok : bool
+        The landing was integrated.
+    status : str
+        ``"ok"``, or the solver's status (e.g. ``IDA_CONV_FAIL``).
+    message : str
+        The failure's message ("" if ok).
+    metrics : LandingMetrics or None
+        The landing's metrics (None if it failed).
+    steps : int or None
+        IDAS steps.
+    retried : dict or None
+        How IDAS failures were met (``solver["retried"]`` of the result).
+    solver_messages : tuple of str
+        What SUNDIALS wrote to stderr from C during the landing (captured).
+    wall_time_s : float
+        Time inside the worker, s.
+    """
+
+    ok: bool
+    status: str
+    message: str = ""
+    metrics: LandingMetrics | None = None
+    steps: int | None = None
+    retried: dict[str, Any] | None = None
+    solver_messages: tuple[str, ...] = field(default=())
+    wall_time_s: float = 0.0
+
+    def metric(self, key: str) -> Any:
+        """The metric ``key`` (a field of :class:`LandingMetrics`), None if the landing failed."""
+        return None if self.metrics is None else getattr(self.metrics, key)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able data (the metrics as :meth:`LandingMetrics.to_dict`)."""
+        return {
+            "ok": self.ok,
+            "status": self.status,
+            "message": self.message,
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "steps": self.steps,
+            "retried": self.retried,
+            "solver_messages": list(self.solver_messages),
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def landing_outcome(problem: Problem) -> LandingOutcome:
     """Simulate one landing; its metrics, or the failure's status (never raises for IDAS failures)."""
     start = time.perf_counter()
+    messages = None
     try:
-        result = simulate(problem, outputs="metrics")
+        with captured_c_stderr() as messages:
+            result = simulate(problem, outputs="metrics")
     except SolverError as err:
-        return {"ok": False, "status": err.status, "message": str(err), "wall_time_s": time.perf_counter() - start}
-    return {
-        "ok": True,
-        "status": "ok",
-        "metrics": result.metrics.to_dict(),
-        "steps": result.solver["steps"],
-        "retried": result.solver["retried"],
-        "wall_time_s": time.perf_counter() - start,
-    }
+        return LandingOutcome(
+            ok=False,
+            status=err.status,
+            message=str(err),
+            solver_messages=tuple(messages.lines) if messages else (),
+            wall_time_s=time.perf_counter() - start,
+        )
+    return LandingOutcome(
+        ok=True,
+        status="ok",
+        metrics=result.metrics,
+        steps=result.solver["steps"],
+        retried=result.solver["retried"],
+        solver_messages=tuple(messages.lines),
+        wall_time_s=time.perf_counter() - start,
+    )
 
 
-def _chunk_outcomes(problems: list[Problem]) -> list[dict[str, Any]]:
+def _chunk_outcomes(problems: list[Problem]) -> list[LandingOutcome]:
     return [landing_outcome(p) for p in problems]
-
-
-def _quiet_worker() -> None:
-    """Send a worker's C-level stderr (SUNDIALS's own messages) to /dev/null.
-
-    Failures still come back as outcomes with their IDAS status; the messages
-    would only interleave with the progress bar.
-    """
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 2)
-    os.close(devnull)
 
 
 def default_workers() -> int:
@@ -83,59 +155,80 @@ def default_workers() -> int:
 def run_sweep(
     problems: Sequence[Problem],
     *,
+    executor: concurrent.futures.Executor | None = None,
     workers: int | None = None,
     chunk_size: int = 4,
     on_progress: Callable[[int], None] | None = None,
-) -> list[dict[str, Any]]:
-    """Outcomes of ``problems`` (in order), computed by ``workers`` processes.
+) -> list[LandingOutcome]:
+    """Outcomes of ``problems`` (in order), computed in chunks by an executor.
 
     Parameters
     ----------
     problems : sequence of Problem
         The landings; best all of one model structure (see module docstring).
+    executor : concurrent.futures.Executor, optional
+        Where the chunks run (anything with ``submit`` returning
+        :class:`concurrent.futures.Future` objects); it is used, not shut
+        down. Default: ``workers`` processes started and stopped here.
     workers : int, optional
-        Processes (default: every core this process may use); 1 runs in this
-        process.
+        Without ``executor``: processes (default: every core this process may
+        use); 1 runs in this process.
     chunk_size : int
-        Landings per task sent to a worker.
+        Landings per task (fewer tasks, less overhead per landing; more, a
+        more even end).
     on_progress : callable, optional
-        Called with the number of landings just finished.
+        Called with the number of landings just finished, as chunks finish.
 
     Returns
     -------
-    list of dict
-        One :func:`landing_outcome` per problem.
+    list of LandingOutcome
+        One per problem, in the order of ``problems``.
     """
     problems = list(problems)
-    workers = default_workers() if workers is None else max(1, int(workers))
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
     chunks = [problems[i : i + chunk_size] for i in range(0, len(problems), chunk_size)]
-    outcomes: list[dict[str, Any]] = []
-    if workers == 1 or len(chunks) == 1:
+    if executor is not None:
+        return _run_on(executor, chunks, on_progress)
+    workers = default_workers() if workers is None else max(1, int(workers))
+    if workers == 1 or len(chunks) <= 1:
+        outcomes: list[LandingOutcome] = []
         for chunk in chunks:
             outcomes += _chunk_outcomes(chunk)
             if on_progress:
                 on_progress(len(chunk))
         return outcomes
-    with ProcessPoolExecutor(max_workers=workers, initializer=_quiet_worker) as pool:
-        for chunk, done in zip(chunks, pool.map(_chunk_outcomes, chunks)):
-            outcomes += done
-            if on_progress:
-                on_progress(len(chunk))
-    return outcomes
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+        return _run_on(pool, chunks, on_progress)
 
 
-def metric_grid(outcomes: Sequence[dict[str, Any]], key: str, shape: tuple[int, ...]) -> np.ndarray:
+def _run_on(
+    executor: concurrent.futures.Executor,
+    chunks: list[list[Problem]],
+    on_progress: Callable[[int], None] | None,
+) -> list[LandingOutcome]:
+    futures = {executor.submit(_chunk_outcomes, chunk): k for k, chunk in enumerate(chunks)}
+    done: dict[int, list[LandingOutcome]] = {}
+    for future in concurrent.futures.as_completed(futures):
+        k = futures[future]
+        done[k] = future.result()
+        if on_progress:
+            on_progress(len(chunks[k]))
+    return [outcome for k in range(len(chunks)) for outcome in done[k]]
+
+
+def metric_grid(outcomes: Sequence[LandingOutcome], key: str, shape: tuple[int, ...]) -> np.ndarray:
     """One metric of a sweep's outcomes as an array of ``shape`` (NaN where it failed or is None)."""
-    values = [(o["metrics"][key] if o["ok"] and o["metrics"][key] is not None else np.nan) for o in outcomes]
+    values = [(o.metric(key) if o.ok and o.metric(key) is not None else np.nan) for o in outcomes]
     return np.array(values, dtype=float).reshape(shape)
 
 
 def sea_grid(base: Problem, amplitudes: Sequence[float], frequencies: Sequence[float]) -> list[Problem]:
-    """Sinusoidal sea states over amplitude (rows, m) x frequency (columns, Hz)."""
+    """Sinusoidal sea states over amplitude (rows, m) x frequency (columns, Hz), at the base's phase if it has one."""
+    phase = base.sea.phase if isinstance(base.sea, SinusoidSea) else 0.0
     out = []
     for amplitude in amplitudes:
         for frequency in frequencies:
-            phase = base.sea.phase if isinstance(base.sea, SinusoidSea) else 0.0
             sea = SinusoidSea(amplitude=float(amplitude), frequency=float(frequency), phase=phase)
             out.append(replace(base, sea=sea))
     return out
