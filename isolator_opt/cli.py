@@ -19,7 +19,8 @@ from .solvers.results import ISOLATORS, LandingResult
 
 EXIT_BAD_INPUT = 2
 EXIT_SOLVER_FAILED = 3
-DEFAULT_PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "paper.toml"
+DEFAULT_PROBLEM = "paper"
+"""The shipped paper case (``isolator-opt problems`` lists the shipped problems)."""
 
 
 def _fmt_time(value: float | None) -> str:
@@ -465,6 +466,28 @@ def _cmd_keys(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_problems(args: argparse.Namespace) -> int:
+    from .config.shipped import describe_problem, shipped_problems
+
+    shipped = shipped_problems()
+    width = max(len(name) for name in shipped)
+    for name, path in shipped.items():
+        print(f"{name:<{width}}  {describe_problem(path)}")
+    print(f"\n(in {next(iter(shipped.values())).parent}; give a name or a path wherever a problem is asked for)")
+    return 0
+
+
+def _cmd_laws(args: argparse.Namespace) -> int:
+    from .physics.laws import ISOLATOR_LAWS
+
+    for law in ISOLATOR_LAWS.values():
+        low, high = law.damping_bounds
+        print(f"{law.name}: {law.doc}; C in {law.damping_unit}, default optimiser bounds [{low:g}, {high:g}]")
+        for q in law.parameters:
+            print(f"    law_parameters.{q.name} [{q.unit}] {q.doc} (default {q.default:g})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``isolator-opt``."""
     parser = argparse.ArgumentParser(
@@ -474,13 +497,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
+    what = "problem file (TOML) or the name of a shipped problem (isolator-opt problems)"
+
     def problem_args(p: argparse.ArgumentParser, optional: bool = False, positional: bool = True) -> None:
         if not positional:
-            p.add_argument("--problem", default=str(DEFAULT_PROBLEM), help="problem TOML (default: paper)")
+            p.add_argument("--problem", default=DEFAULT_PROBLEM, help=f"{what} (default: paper)")
         elif optional:
-            p.add_argument("problem", nargs="?", default=str(DEFAULT_PROBLEM), help="problem TOML (default: paper)")
+            p.add_argument("problem", nargs="?", default=DEFAULT_PROBLEM, help=f"{what} (default: paper)")
         else:
-            p.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
+            p.add_argument("problem", help=f"{what}, e.g. paper or problems/paper.toml")
         p.add_argument(
             "--set",
             action="append",
@@ -579,6 +604,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_keys = sub.add_parser("keys", help="list every problem-file key with its unit and default")
     p_keys.set_defaults(func=_cmd_keys)
+
+    p_problems = sub.add_parser("problems", help="list the shipped problems (usable by name)")
+    p_problems.set_defaults(func=_cmd_problems)
+
+    p_laws = sub.add_parser("laws", help="list the isolator damping laws with their units, bounds and parameters")
+    p_laws.set_defaults(func=_cmd_laws)
     return parser
 
 

@@ -23,6 +23,7 @@ from .sections import (
     Smoothing,
     Solver,
 )
+from .shipped import resolve_problem, shipped_problems
 from .units import GRAVITY, M_PER_MIN
 
 __all__ = [
@@ -45,4 +46,6 @@ __all__ = [
     "parse_override",
     "problem_from_dict",
     "problem_to_toml",
+    "resolve_problem",
+    "shipped_problems",
 ]

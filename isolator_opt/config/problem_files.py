@@ -45,6 +45,7 @@ from typing import Any, NamedTuple
 from ..errors import ProblemError
 from .fields import NumberTable, RangeTable, check_value, choices, field_hints
 from .problem import KIND_SECTIONS, Problem
+from .shipped import resolve_problem, shipped_problems
 from .units import GRAVITY, M_PER_MIN
 
 __all__ = [
@@ -480,7 +481,9 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     Parameters
     ----------
     path : str or path-like
-        The problem file. It is named in every error message as given. A
+        The problem file, or the name of a shipped problem (``"paper"``,
+        see :func:`isolator_opt.config.shipped.shipped_problems`) when no
+        such file exists. It is named in every error message. A
         top-level ``extends = "base.toml"`` (relative to the file) starts
         from that file's values and changes only what this file sets (errors
         in the base's entries name the base).
@@ -514,7 +517,7 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     switched to another kind from the command line. Entries set by ``--set``
     are never dropped: an override the final kind does not use is an error.
     """
-    source = os.fsdecode(os.fspath(path))
+    source = resolve_problem(path)
     merged, origins = _read_with_base(source, ())
     parsed = [parse_override(text) for text in overrides]
 
@@ -543,7 +546,10 @@ def _read_toml(source: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise ProblemError(source, "", f"invalid TOML: {exc}") from exc
     except OSError as exc:
-        raise ProblemError(source, "", f"cannot read the problem file: {exc.strerror or exc}") from exc
+        names = ", ".join(shipped_problems())
+        raise ProblemError(
+            source, "", f"cannot read the problem file: {exc.strerror or exc} (shipped problems, by name: {names})"
+        ) from exc
 
 
 def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any], dict[tuple[str, str], str]]:
