@@ -10,7 +10,11 @@ import pytest
 
 import isolator_opt
 
-MODULES = [m.name.removeprefix("isolator_opt.") for m in pkgutil.walk_packages(isolator_opt.__path__, "isolator_opt.")]
+MODULES = [
+    m.name.removeprefix("isolator_opt.")
+    for m in pkgutil.walk_packages(isolator_opt.__path__, "isolator_opt.")
+    if not m.name.endswith("__main__")  # the entry script runs the CLI when imported
+]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -94,3 +94,14 @@ def test_a_built_wheel_carries_the_problems_and_runs_from_an_empty_directory(tmp
     )
     assert Path(where.stdout.strip()).is_relative_to(site)  # the installed copy, not the repository's
     assert not list(empty.iterdir())  # and nothing left in the working directory
+
+
+def test_the_public_api_is_importable_from_the_package() -> None:
+    import isolator_opt
+
+    for name in isolator_opt.__all__:
+        obj = getattr(isolator_opt, name)
+        assert obj.__doc__, name
+    assert isolator_opt.optimize.__name__ == "run_design_study"
+    with pytest.raises(AttributeError):
+        isolator_opt.no_such_name  # noqa: B018
