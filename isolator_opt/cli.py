@@ -246,26 +246,16 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from .paper.calibration import format_sensitivity, sensitivity_table
+    from .paper.assumptions import format_sensitivity, sensitivity_table
 
     print(format_sensitivity(sensitivity_table(_load(args), quick=args.quick)))
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from dataclasses import asdict
-
-    import numpy as np
-
     from .paper import comparison as cmp
+    from .paper.report import write_reproduction
     from .paper.reproduce import ReproduceSettings, reproduce
-    from .plots import (
-        plot_damping_sweep,
-        plot_landing,
-        plot_release_velocity_map,
-        plot_sea_state_sweep,
-        save_figure,
-    )
 
     problem = _load(args)
     if args.quick:
@@ -276,74 +266,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    total = 2 * settings.damping_points + 2 * settings.sea_grid**2
-    bar = _progress(total, "sweeps (landings)")
+    bar = _progress(2 * settings.damping_points + 2 * settings.sea_grid**2, "sweeps (landings)")
     report = reproduce(problem, settings, on_progress=bar.update)
     bar.close()
-    written = []
-
-    def save(fig, name: str) -> None:
-        save_figure(fig, out / name)
-        written.append(name)
-
-    f4 = report["fig4"]
-    save(
-        plot_release_velocity_map(
-            f4["amplitudes"], f4["frequencies"], f4["maps"]["paper-printed"], "Fig. 4: Eq. (30), printed beta"
-        ),
-        "fig4.png",
-    )
-    save(
-        plot_release_velocity_map(
-            f4["amplitudes"], f4["frequencies"], f4["maps"]["exact"], "Fig. 4: exact closed form, |a| <= 0.5 g"
-        ),
-        "fig4_exact.png",
-    )
-    for tag, stiffness in (("K2e6", 2e6), ("K2e5", 2e5)):
-        cases = [c for c in report["fig5"] if c["stiffness"] == stiffness]
-        results = [c["smooth"] for c in cases]
-        labels = [f"{c['damping_law']}, smooth DAE" for c in cases]
-        hybrids = [c["hybrid"] for c in cases if c["hybrid"] is not None]
-        results += hybrids
-        labels += [f"{c['damping_law']}, hybrid" for c in cases if c["hybrid"] is not None]
-        save(plot_landing(results, labels), f"fig5_{tag}.png")
-    save(plot_damping_sweep(report["fig6"]), "fig6.png")
-    save(plot_sea_state_sweep(report["fig7"]), "fig7.png")
-    save(plot_sea_state_sweep(report["fig7"], "peak_accel_landing"), "fig7_landing.png")
-    rows = report["rows"]
-    (out / "comparison.md").write_text(cmp.to_markdown(rows))
-    (out / "comparison.csv").write_text(cmp.to_csv(rows))
-    written += ["comparison.md", "comparison.csv"]
-    data = {
-        "params": problem.to_dict(),
-        "settings": asdict(settings),
-        "release": report["release"],
-        "numerical_check": report["numerical_check"],
-        "calibration": {k: v.to_dict() for k, v in report["calibration"].items()},
-        "dae_release_m_per_s": report["dae_release"],
-        "fig4": {
-            "amplitudes": f4["amplitudes"].tolist(),
-            "frequencies": f4["frequencies"].tolist(),
-            "maps": {k: np.where(np.isnan(v), None, v).tolist() for k, v in f4["maps"].items()},
-        },
-        "fig5": [
-            {
-                "stiffness": c["stiffness"],
-                "damping_law": c["damping_law"],
-                "paper_peak_accel": c["paper_peak_accel"],
-                "smooth": c["smooth"].metrics.to_dict(),
-                "hybrid": None if c["hybrid"] is None else c["hybrid"].metrics.to_dict(),
-            }
-            for c in report["fig5"]
-        ],
-        "fig6": report["fig6"].to_dict(),
-        "fig7": report["fig7"].to_dict(),
-        "comparison": [asdict(r) for r in rows],
-        "timings_s": report["timings"],
-    }
-    (out / "reproduce.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
-    written.append("reproduce.json")
-    print(cmp.to_markdown(rows))
+    written = write_reproduction(problem, settings, report, out)
+    print(cmp.to_markdown(report["rows"]))
     f7 = report["fig7"]
     print(
         f"Fig. 7: {f7.landings} landings in {f7.wall_time_s:.1f} s ({1e3 * f7.wall_time_s / f7.landings:.1f} ms each), "
@@ -374,7 +301,7 @@ def _progress(total: int, label: str):
 
 
 def optimize_summary(study, source: str = "") -> str:
-    """Text summary of a :class:`~isolator_opt.design_study.DesignStudy`."""
+    """Text summary of a :class:`~isolator_opt.design.study.DesignStudy`."""
     d = study.to_json_dict()
     lines = [f"{source}: optimize kind {d['kind']}; objective: {d['objective']}"]
     for law in d["laws"]:

@@ -77,9 +77,9 @@ def plot_landing(results: LandingResult | Sequence[LandingResult], labels: Seque
     return fig
 
 
-def save_figure(fig: Figure, path: str | Path) -> None:
-    """Save ``fig`` as PNG (150 dpi) and close it."""
-    fig.savefig(path, dpi=150)
+def save_figure(fig: Figure, path: str | Path, format: str | None = None) -> None:
+    """Save ``fig`` (150 dpi; PNG unless ``path`` or ``format`` says otherwise) and close it."""
+    fig.savefig(path, dpi=150, format=format)
     plt.close(fig)
 
 

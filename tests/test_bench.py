@@ -107,7 +107,7 @@ def test_explicit_ode_jacobian_matches_finite_differences(idas_run):
 
 
 def test_jit_failure_is_a_note(monkeypatch):
-    real = bench._simulate_module._integrator
+    real = bench._integration._integrator
 
     class NoCompiler:
         """The cached integrator constructor, failing as a missing compiler would for jit=True."""
@@ -122,7 +122,7 @@ def test_jit_failure_is_a_note(monkeypatch):
         def cache_info(self):
             return real.cache_info()
 
-    monkeypatch.setattr(bench._simulate_module, "_integrator", NoCompiler())
+    monkeypatch.setattr(bench._integration, "_integrator", NoCompiler())
     problem = Problem().replace(solver={"duration": 2.0})
     result = bench.run_benchmark(problem, repeats=1, scipy_methods=(), include_jit=True)
     assert result["idas_jit"] is None

@@ -8,14 +8,13 @@ import math
 import pytest
 
 from isolator_opt.paper import calibration
+from isolator_opt.paper.assumptions import format_sensitivity, sensitivity_table
 from isolator_opt.paper.calibration import (
     CALIBRATION_VARIANTS,
     DEFAULT_BOUNDS,
     PLAUSIBLE_TOLERANCE,
     calibrate_rope,
     format_calibration,
-    format_sensitivity,
-    sensitivity_table,
 )
 from isolator_opt.paper.closed_form import SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
 from isolator_opt.paper.release_velocity import release_velocity_report
@@ -153,7 +152,7 @@ def test_paper_target_conclusion_is_consistent(paper_results, variant):
 
 
 def test_paper_target_findings(paper_results):
-    """What the calibration finds (README, issue 3): only the printed beta reaches 9.17 m/min with a rope in the
+    """What the calibration finds (README): only the printed beta reaches 9.17 m/min with a rope in the
     plausible bounds; the corrected and the exact readings need 80-100 falls of a 15 mm rope."""
     assert paper_results["printed"].plausible
     for variant in ("corrected", "exact", "exact-one-sided"):

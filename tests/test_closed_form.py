@@ -196,7 +196,7 @@ def test_exact_peak_matches_finely_sampled_ode(ode_solutions, phase):
 
 
 def test_exact_peak_positive_peak_comes_first():
-    """NOTES item 3: the first transient peak, near beta t = pi/2, is positive and the larger one."""
+    """paper note 3: the first transient peak, near beta t = pi/2, is positive and the larger one."""
     peak = exact_peak_acceleration(
         SYSTEM, amplitude=AMPLITUDE, frequency=FREQUENCY, release_velocity=RELEASE, duration=DURATION
     )

@@ -35,7 +35,7 @@ def suspended_problem(paper: Problem, phase: float = 0.0) -> Problem:
 
 @pytest.mark.parametrize("phase", [0.0, 0.7])
 def test_suspended_phase_matches_closed_form(paper: Problem, phase: float) -> None:
-    """Eq. (24) with dz1/dt(0) = 0 (NOTES 1-2 corrected) is the suspended heave of the DAE."""
+    """Eq. (24) with dz1/dt(0) = 0 (paper notes 1-2 corrected) is the suspended heave of the DAE."""
     pb = suspended_problem(paper, phase)
     res = simulate(pb)
     system = SuspendedSystem(pb.total_mass, pb.rope_stiffness_initial, pb.rope.damping)
@@ -119,7 +119,7 @@ def _rhs(variant: str, paper: Problem) -> tuple[ca.Function, np.ndarray]:
 
 
 def test_derived_reduces_to_paper_small_angle_form(paper: Problem) -> None:
-    """NOTES 5: derived = Eq. (3)-(4) to first order in theta, except -m1 R theta' z1'.
+    """paper note 5: derived = Eq. (3)-(4) to first order in theta, except -m1 R theta' z1'.
 
     At states with theta and theta' of order eps, the rotational
     accelerations differ by O(eps^2) once the paper's extra term is removed

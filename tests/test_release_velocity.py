@@ -71,7 +71,7 @@ def test_binding_peaks_sit_at_the_limit_in_the_first_second(report):
     # the limit is met by Brent's root (xtol 1e-13 m/s): 1e-9 relative leaves room for the peak refinement
     assert two["sign"] == "+" and two["value"] == pytest.approx(LIMIT, rel=1e-9)
     assert one["sign"] == "-" and one["value"] == pytest.approx(-LIMIT, rel=1e-9)
-    # NOTES item 3: the positive peak near beta t = pi/2 comes first, the trough near 3 pi / 2
+    # paper note 3: the positive peak near beta t = pi/2 comes first, the trough near 3 pi / 2
     beta = report["system"]["beta_corrected"]
     assert 0.0 < two["time"] < math.pi / beta < one["time"] < 2.0 * math.pi / beta < 1.5
     # the window does not matter: the binding peaks come well before the clearance is paid out

@@ -15,7 +15,8 @@ import pytest
 
 from isolator_opt.config import Problem
 from isolator_opt.physics.model import ModelStructure, build_model
-from isolator_opt.solvers import simulate as sim
+from isolator_opt.solvers import integration
+from isolator_opt.solvers.casadi_tools import output_grid
 from isolator_opt.solvers.simulate import simulate
 
 
@@ -24,13 +25,13 @@ def test_rows_before_a_failure_are_those_of_a_run_that_does_not_fail(paper: Prob
     model = build_model(ModelStructure.from_problem(short))
     p = model.parameter_vector(short)
     x0, z0 = (np.asarray(v).ravel() for v in model.initial_state(p))
-    n = sim.output_grid(14.0, short.solver.output_interval).size - 1
+    n = output_grid(14.0, short.solver.output_interval).size - 1
 
     def partial(max_num_steps: int) -> tuple[int, object, np.ndarray, np.ndarray]:
         # 40 steps per output interval is too few at the touchdown (t ~ 11.5 s), plenty before it
         pb = short.replace(solver={"max_num_steps": max_num_steps})
         x, z = np.zeros((n, 8)), np.zeros((n, 2))
-        reached, failure = sim._run_partial(sim.integrator_for_buffered(pb), x0, z0, p, x, z)
+        reached, failure = integration.run_partial(integration.integrator_for_buffered(pb), x0, z0, p, x, z)
         return reached, failure, x, z
 
     reached, failure, x, z = partial(40)

@@ -2,7 +2,7 @@
 
 For each damping law of ``problem.optimize.damping_laws`` (isolator sizing):
 
-1. IPOPT as the tool runs it (:func:`isolator_opt.optimize.solve_design`:
+1. IPOPT as the tool runs it (:func:`isolator_opt.design.optimizer.solve_design`:
    continuation over ``optimize.smoothing_factors``), its wall time, iterations
    and simulations;
 2. scipy ``minimize(method="SLSQP")`` on the *same* constraint functions and

@@ -5,14 +5,14 @@ machine is shared, so every time is the median of several runs):
 
 1. building the CasADi model and constructing the IDAS integrator, each cold;
 2. IDAS: one full landing, timed around the integrator call only and around
-   the whole :func:`isolator_opt.simulate.simulate` (outputs and metrics too),
+   the whole :func:`isolator_opt.solvers.simulate.simulate` (outputs and metrics too),
    after a warm-up; optionally again with the DAE JIT-compiled to C;
 3. scipy ``solve_ivp`` (LSODA, BDF, Radau by default) on the same equations
    as an ODE, :attr:`LandingModel.explicit_ode` (the contact forces eliminated
    in closed form), with its CasADi-generated Jacobian, the same tolerances
    and the same output grid;
 4. agreement of each scipy solution with IDAS: peak acceleration, landing
-   times (through the same :func:`isolator_opt.results.compute_metrics`) and
+   times (through the same :func:`isolator_opt.solvers.results.compute_metrics`) and
    the final state;
 5. ratios scipy / IDAS and whether the targets (a landing in under 20 ms, at
    least 15 times faster than the fastest scipy method) are met.
@@ -35,7 +35,7 @@ from scipy.integrate import solve_ivp
 
 from ..config import Problem
 from ..physics.model import LandingModel, ModelStructure, build_model
-from ..solvers import simulate as _simulate_module
+from ..solvers import integration as _integration
 from ..solvers.casadi_tools import BufferedFunction, output_grid
 from ..solvers.results import compute_metrics
 from ..solvers.simulate import simulate
@@ -55,7 +55,7 @@ def contact_forces_function(model: LandingModel) -> ca.Function:
     """``(t, x, p) -> z``: the scaled contact forces eliminated in closed form.
 
     Each algebraic equation of the DAE is a smoothed Fischer-Burmeister residual
-    ``FB(a_i(x), z_i)`` (:func:`isolator_opt.smoothing.fischer_burmeister`)
+    ``FB(a_i(x), z_i)`` (:func:`isolator_opt.physics.smoothing.fischer_burmeister`)
     whose root is ``z_i = 1 / a_i``, the elimination :attr:`LandingModel.explicit_ode`
     uses. Here ``a_i`` is recovered from the DAE itself rather than rebuilt:
     with ``r_i = FB(a_i, 0) = -2 / (a_i + sqrt(a_i^2 + 2))`` one has
@@ -317,7 +317,7 @@ def run_benchmark(
     structure = ModelStructure.from_problem(plain)
 
     model, build_s = _timed_cold(build_model, structure)
-    integrator, setup_s = _timed_cold(_simulate_module._integrator, *_simulate_module._integrator_key(plain))
+    integrator, setup_s = _timed_cold(_integration._integrator, *_integration._integrator_key(plain))
     idas, reference, reference_final = _idas_timings(plain, model, integrator, repeats)
     if refined.solver.refine_interval > 0:
         simulate(refined)
@@ -331,7 +331,7 @@ def run_benchmark(
         jitted = plain.replace(solver={"jit": True})
         try:
             jit_integrator, compile_s = _timed_cold(
-                _simulate_module._integrator, *_simulate_module._integrator_key(jitted)
+                _integration._integrator, *_integration._integrator_key(jitted)
             )
             jit_entry, _, _ = _idas_timings(jitted, model, jit_integrator, repeats)
         except Exception as err:  # noqa: BLE001 - any compiler or loader failure only skips the JIT run

@@ -3,8 +3,8 @@
 A design is a vector ``w`` of O(1) numbers, each a model parameter divided by
 its scale: the isolator stiffness K and damping C, the payout schedule's
 node velocities, the heave feedback gain. :class:`DesignSpace` maps ``w`` to
-the model's parameter names (for :mod:`isolator_opt.sensitivity`) and back to
-a :class:`~isolator_opt.parameters.Problem` (for the verification
+the model's parameter names (for :mod:`isolator_opt.solvers.sensitivity`) and back to
+a :class:`~isolator_opt.config.Problem` (for the verification
 re-simulation). Nothing here integrates, prints or plots.
 """
 

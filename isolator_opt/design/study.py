@@ -3,10 +3,10 @@
 ``run_design_study(problem)`` is what ``isolator-opt optimize`` runs:
 
 1. for each damping law asked for, IPOPT solves the minimax design
-   (:func:`isolator_opt.optimize.solve_design`) over the scenarios;
+   (:func:`isolator_opt.design.optimizer.solve_design`) over the scenarios;
 2. every optimum is re-simulated by IDAS at tight tolerances (the reported
    metrics) and by the hybrid rigid-contact method, and every constraint is
-   checked on both (:mod:`isolator_opt.verification`);
+   checked on both (:mod:`isolator_opt.design.verification`);
 3. the paper's design as the problem file gives it (its K, C, law and
    payout, on the same sea) is simulated the same way as the baseline;
 4. with several scenario phases, the design optimised for the given phase

@@ -1,11 +1,11 @@
-"""Calibration of the rope to the paper's 9.17 m/min, and the sensitivity to every assumption.
+"""Calibration of the rope to the paper's 9.17 m/min (the sensitivity to every assumption: :mod:`.assumptions`).
 
 The paper (section 5) reports a maximum release velocity of 9.17 m/min at
 0.1 Hz, 0.3 m, phase 0 and the limit 0.5 g, but gives neither the rope
 modulus ``E_r``, the number of falls ``n_r`` nor the rope damping ``C_r``
-(NOTES.md item 11). :func:`calibrate_rope` fits them with IPOPT so that the
+(paper note 11). :func:`calibrate_rope` fits them with IPOPT so that the
 maximum release velocity of the suspended system (paper section 4;
-:mod:`isolator_opt.release_velocity`) is 9.17 m/min, and says whether the
+:mod:`isolator_opt.paper.release_velocity`) is 9.17 m/min, and says whether the
 fitted rope is physically plausible.
 
 Decision variables and their bounds (:data:`DEFAULT_BOUNDS`)
@@ -42,7 +42,7 @@ reach the target, the one closest to the problem's assumed rope (below).
   per fall, above the breaking force of any 15 mm rope. :class:`RopeFit` reports the load per
   fall and the design factor of every fit.
 - ``damping_ratio`` ``zeta``: **0.5-5 % of critical**. Rope material damping
-  is 1-2 % of critical in public data (MODEL.md); 0.5 % allows a very clean
+  is 1-2 % of critical in public data (docs/model.md); 0.5 % allows a very clean
   rope, 5 % sheave and reeving friction.
 
 The integer falls
@@ -70,7 +70,7 @@ Two stages per fit
 The velocity ``v_max`` (variants, :data:`CALIBRATION_VARIANTS`):
 
 - ``"corrected"`` and ``"printed"``: Eq. (30) written as a CasADi expression
-  (:func:`isolator_opt.release_velocity.eq30_release_velocity`), so IPOPT has
+  (:func:`isolator_opt.paper.release_velocity.eq30_release_velocity`), so IPOPT has
   exact first and second derivatives;
 - ``"exact"`` (two-sided) and ``"exact-one-sided"``: the exact maximum of
   the closed form. Extra variables: the time ``t_p`` of the binding peak and
@@ -78,7 +78,7 @@ The velocity ``v_max`` (variants, :data:`CALIBRATION_VARIANTS`):
   the first half-period (positive peak, two-sided) or the second (the
   trough, one-sided). This only makes the binding peak *a* stationary point
   at the limit; the fitted rope is therefore re-checked with
-  :func:`isolator_opt.closed_form.exact_max_release_velocity` over the whole
+  :func:`isolator_opt.paper.closed_form.exact_max_release_velocity` over the whole
   window, and the fit counts as a success only if both agree to 1e-6.
 
 A failed IPOPT solve is reported with its status and never as a fit.
@@ -96,9 +96,7 @@ import casadi as ca
 import numpy as np
 
 from ..config import Problem
-from ..physics.inputs import SinusoidSea
 from .closed_form import STANDARD_GRAVITY, SuspendedSystem, exact_max_release_velocity, paper_max_release_velocity
-from .comparison import FIG5_CASES
 from .release_velocity import (
     DEFAULT_DURATION,
     M_PER_MIN,
@@ -118,9 +116,6 @@ __all__ = [
     "calibrate_rope",
     "calibrate_all",
     "format_calibration",
-    "SENSITIVITY_PARAMETERS",
-    "sensitivity_table",
-    "format_sensitivity",
 ]
 
 CALIBRATION_VARIANTS = ("corrected", "printed", "exact", "exact-one-sided")
@@ -191,7 +186,7 @@ class RopeFit:
         ``K_r = n_r E_r A_r / l_R0``, N/m.
     achieved_m_per_s, achieved_m_per_min : float or None
         The maximum release velocity of this rope by the variant, recomputed
-        with :mod:`isolator_opt.closed_form` (None: no ``v0 >= 0`` is feasible).
+        with :mod:`isolator_opt.paper.closed_form` (None: no ``v0 >= 0`` is feasible).
     mismatch : float or None
         ``achieved / target - 1``.
     active_bounds : tuple of str
@@ -343,7 +338,7 @@ class _Setting:
         return SuspendedSystem(self.mass, stiffness, 2.0 * zeta * math.sqrt(stiffness * self.mass))
 
     def closed_form_velocity(self, x: Sequence[float]) -> float | None:
-        """The variant's maximum release velocity for rope ``x`` by :mod:`isolator_opt.closed_form`, m/s."""
+        """The variant's maximum release velocity for rope ``x`` by :mod:`isolator_opt.paper.closed_form`, m/s."""
         system = self.system(x)
         sea = {"amplitude": self.amplitude, "frequency": self.frequency, "phase": self.phase}
         if self.variant in ("corrected", "printed"):
@@ -442,7 +437,7 @@ class _Chain:
 def _exact_start(setting: _Setting, x: Sequence[float]) -> tuple[list[float], float]:
     """Initial ``(v0, t_p)`` of the exact chain at rope ``x`` (SI) and the binding peak's sign, from the closed form.
 
-    The two-sided limit normally binds at the first, positive peak (NOTES.md item 3), the one-sided one at
+    The two-sided limit normally binds at the first, positive peak (paper note 3), the one-sided one at
     the trough; the sign is taken from the closed form at the start so that a rope where the other peak
     binds starts on the right constraint (the result is verified against the closed form anyway).
     """
@@ -768,136 +763,3 @@ def format_calibration(results: CalibrationResult | Sequence[CalibrationResult])
             lines.append(row(sub, sub.best, "fit"))
             notes.append(f"- {sub.variant}, {sub.label}: {sub.conclusion}")
     return "\n".join(lines + [""] + notes)
-
-
-# --------------------------------------------------------------------------- sensitivity
-SENSITIVITY_PARAMETERS: tuple[tuple[str, str, str, str, Any], ...] = (
-    # (label, section, key, unit, (low, high) from nominal)
-    ("rope falls n_r", "rope", "falls", "-", lambda v: (max(1, round(2 * v / 3)), round(4 * v / 3))),
-    ("rope modulus E_r", "rope", "youngs_modulus", "Pa", lambda v: (80e9, 110e9)),
-    ("rope damping C_r", "rope", "damping", "N s/m", lambda v: (0.5 * v, 2.0 * v)),
-    ("width L", "equipment", "width", "m", lambda v: (0.75 * v, 1.25 * v)),
-    ("isolator depth H", "equipment", "isolator_depth", "m", lambda v: (v - 2.0, v + 2.0)),
-    ("inertia I_G", "equipment", "inertia_about_cg", "kg m2", lambda v: (0.7 * v, 1.3 * v)),
-    ("end-stop stiffness", "isolator", "endstop_stiffness", "N/m", lambda v: (0.3 * v, 3.0 * v)),
-    ("extension-stop stiffness", "isolator", "extension_stop_stiffness", "N/m", lambda v: (0.3 * v, 3.0 * v)),
-)
-"""The assumed parameters and their ranges; each moves alone, the rest as in the problem."""
-
-_QUICK = ("rope falls n_r", "end-stop stiffness")
-
-
-def _metrics(problem: Problem) -> dict[str, float | None]:
-    from ..errors import SolverError
-    from ..solvers.simulate import simulate
-
-    out: dict[str, float | None] = {}
-    for stiffness, law, _ in FIG5_CASES:
-        tag = f"K {stiffness:.0e} {law}"
-        try:
-            m = simulate(problem.replace(isolator={"stiffness": stiffness, "damping_law": law})).metrics
-            out[f"{tag}: peak_accel (m/s2)"] = m.peak_accel
-            out[f"{tag}: peak_accel_landing (m/s2)"] = m.peak_accel_landing
-        except SolverError:
-            out[f"{tag}: peak_accel (m/s2)"] = None
-            out[f"{tag}: peak_accel_landing (m/s2)"] = None
-    sea = problem.sea
-    if not isinstance(sea, SinusoidSea):
-        raise ValueError(f"the sensitivity's release velocity needs sea.kind = 'sinusoid', got {sea.kind!r}")
-    rv = release_velocity_report(problem, frequency=sea.frequency, amplitude=sea.amplitude, phase=sea.phase)
-    out["release velocity Eq. 30 corrected (m/min)"] = rv["paper_corrected"]["m_per_min"]
-    out["release velocity Eq. 30 printed (m/min)"] = rv["paper_printed"]["m_per_min"]
-    out["release velocity exact two-sided (m/min)"] = rv["exact_two_sided"]["m_per_min"]
-    out["release velocity exact one-sided (m/min)"] = rv["exact_one_sided"]["m_per_min"]
-    return out
-
-
-def sensitivity_table(problem: Problem, *, quick: bool = False) -> list[dict[str, Any]]:
-    """How the Fig. 5 peaks and the release velocity move with each assumed parameter.
-
-    Each parameter of :data:`SENSITIVITY_PARAMETERS` is set to its low and
-    its high value alone (``problem.replace``), everything else as in
-    ``problem`` (its own solver settings, its sea and payout). For each of the
-    four Fig. 5 cases (K 2e6 / 2e5 x quadratic / linear) the landing is
-    simulated and ``peak_accel`` (whole run) and ``peak_accel_landing`` (from
-    the first touchdown on) recorded; the release velocities (Eq. 30 both
-    betas, exact two- and one-sided, at the problem's sea state) come from
-    :func:`isolator_opt.release_velocity.release_velocity_report`. A landing
-    whose integration fails gives None.
-
-    Parameters
-    ----------
-    problem : Problem
-        The nominal problem (its ``sea`` must be a sinusoid).
-    quick : bool, optional
-        Only two parameters (rope falls, end-stop stiffness): for tests.
-
-    Returns
-    -------
-    list of dict
-        One row per (parameter, metric): ``parameter`` (label), ``key``
-        (``section.key``), ``unit``, ``low``, ``nominal``, ``high`` (the
-        parameter's values), ``metric``, ``value_low``, ``value_nominal``,
-        ``value_high``.
-    """
-    nominal_metrics = _metrics(problem)
-    rows: list[dict[str, Any]] = []
-    for label, section, key, unit, span in SENSITIVITY_PARAMETERS:
-        if quick and label not in _QUICK:
-            continue
-        nominal = getattr(getattr(problem, section), key)
-        low, high = span(nominal)
-        low_metrics = _metrics(problem.replace(**{section: {key: low}}))
-        high_metrics = _metrics(problem.replace(**{section: {key: high}}))
-        for metric, value in nominal_metrics.items():
-            rows.append(
-                {
-                    "parameter": label,
-                    "key": f"{section}.{key}",
-                    "unit": unit,
-                    "low": low,
-                    "nominal": nominal,
-                    "high": high,
-                    "metric": metric,
-                    "value_low": low_metrics[metric],
-                    "value_nominal": value,
-                    "value_high": high_metrics[metric],
-                }
-            )
-    return rows
-
-
-def format_sensitivity(rows: Sequence[Mapping[str, Any]], *, skip_unchanged: bool = True) -> str:
-    """A Markdown table of :func:`sensitivity_table` (metric values at low / nominal / high).
-
-    With ``skip_unchanged`` the rows whose three values are identical (e.g.
-    the release velocities, which do not depend on ``L``, ``H``, ``I_G`` or
-    the stops) are left out and listed in a note below the table.
-    """
-    header = "| parameter | low / nominal / high | metric | at low | nominal | at high |"
-    lines = [header, "|---|---|---|---|---|---|"]
-
-    def num(v: Any) -> str:
-        return "fail" if v is None else f"{v:.4g}"
-
-    unchanged: dict[str, list[str]] = {}
-    shown_rows = []
-    for r in rows:
-        if skip_unchanged and r["value_low"] == r["value_nominal"] == r["value_high"] is not None:
-            unchanged.setdefault(r["parameter"], []).append(r["metric"])
-        else:
-            shown_rows.append(r)
-    last = None
-    for r in shown_rows:
-        head = (r["parameter"], f"{num(r['low'])} / {num(r['nominal'])} / {num(r['high'])} {r['unit']}")
-        shown = head if head != last else ("", "")
-        last = head
-        lines.append(
-            f"| {shown[0]} | {shown[1]} | {r['metric']} | {num(r['value_low'])} | {num(r['value_nominal'])} "
-            f"| {num(r['value_high'])} |"
-        )
-    if unchanged:
-        lines.append("")
-        for parameter, metrics in unchanged.items():
-            lines.append(f"- unchanged by {parameter}: {'; '.join(metrics)}")
-    return "\n".join(lines)

@@ -12,10 +12,10 @@ positive **downward**, zero at the start. The winch moves as
 and, with the static elongation ``r`` balancing the weight, Eq. (22) becomes
 
     z1'' + A3 z1' + A4 z1 = A4 U(t) + A3 U'(t),    A3 = C_r / M,  A4 = K_r / M,
-    z1(0) = 0,  z1'(0) = v_init  (0 by default: NOTES.md item 2),
+    z1(0) = 0,  z1'(0) = v_init  (0 by default: paper note 2),
 
 with ``U(t) = u(t) - u(0)`` when the equipment starts in static equilibrium
-(``start_in_equilibrium=True``, the default, as MODEL.md measures the rope
+(``start_in_equilibrium=True``, the default, as docs/model.md measures the rope
 elongation from the start) or ``U(t) = u(t)`` (the literal Eq. (22); for
 ``phi != 0`` the rope then starts with an unbalanced force ``K_r A sin(phi)``).
 For ``phi = 0`` (the paper's case) the two coincide.
@@ -43,22 +43,22 @@ What was checked in the paper (the algebra is repeated in the tests)
 --------------------------------------------------------------------
 - Eq. (23)-(25): right, except ``beta``: the paper prints
   ``beta = sqrt(4 A4 - A3^2)``, twice the damped natural frequency; then
-  Eq. (24) does not satisfy the ODE (NOTES.md item 1). The printed value is
+  Eq. (24) does not satisfy the ODE (paper note 1). The printed value is
   kept as ``beta_variant="printed"``: it is put into the *same* formulas
   (24), (27)-(30), which is what the paper computed, not a solution of the
   ODE.
 - Eq. (26) says ``z1'(0) = v0``, but Eq. (27) is the solution for
   ``z1'(0) = 0`` (with ``z1'(0) = v0 = B3`` the release velocity would cancel
   out of ``cc2``). Eq. (27) is right for the equipment at rest at the start
-  (NOTES.md item 2); the start velocity is the argument ``initial_velocity``.
+  (paper note 2); the start velocity is the argument ``initial_velocity``.
 - Eq. (28) is the second derivative of (24) (right).
 - Eq. (29) is the transient part of (28) evaluated at ``beta t = 3 pi / 2``
   (``cos = 0``, ``sin = -1``), with the forced part dropped: an estimate, not
   the extremum (the extremum of a damped sinusoid is not at exactly
   ``3 pi / 2`` and the forced part adds ``B1 w^2`` there); and the first,
   positive transient peak near ``beta t = pi / 2`` is larger in magnitude
-  (it is less damped), so a two-sided limit binds there first (NOTES.md
-  item 3). See :func:`exact_peak_acceleration`.
+  (it is less damped), so a two-sided limit binds there first (paper note
+  3). See :func:`exact_peak_acceleration`.
 - Eq. (30) **is** the exact inversion of Eq. (29) for ``v0`` given Eq. (27):
   (29) set to ``a_min`` gives ``cc2 = (-a_min exp(-3 alpha pi / (2 beta))
   + 2 alpha beta cc1) / (alpha^2 - beta^2)``; ``cc1 = -B2`` and ``B1`` do not
@@ -354,7 +354,7 @@ def suspended_response(
         Winch payout rate ``v0``, m/s (positive lowers the equipment).
     initial_velocity : float, optional
         ``dz1/dt(0)``, m/s. Default 0: the equipment is at rest when the
-        winch starts (NOTES.md item 2, the paper's Eq. (27)).
+        winch starts (paper note 2, the paper's Eq. (27)).
     beta_variant : {"corrected", "printed"}, optional
         ``"corrected"`` (default) gives the solution of the ODE;
         ``"printed"`` puts the paper's ``beta = sqrt(4 A4 - A3^2)`` into the
@@ -362,7 +362,7 @@ def suspended_response(
         of the ODE (it still meets ``z1(0) = 0`` and ``z1'(0) = v_init``).
     start_in_equilibrium : bool, optional
         True (default): the rope elongation is measured from the start, the
-        forcing uses ``u(t) - u(0)`` (MODEL.md). False: the literal Eq. (22)
+        forcing uses ``u(t) - u(0)`` (docs/model.md). False: the literal Eq. (22)
         with ``u(t)``. Identical for ``phase = 0``.
 
     Returns

@@ -1,9 +1,9 @@
 """The paper's reported numbers and claims, each against the project's value.
 
-One row per item of NOTES.md "What the paper reports". Each qualitative
+One row per item of the paper notes, "What the paper reports". Each qualitative
 claim is a small function of the project's own results, so the verdict is
 computed, not written by hand (and the tests check each function). Nothing
-here simulates: :mod:`isolator_opt.reproduce` gathers the results and calls
+here simulates: :mod:`isolator_opt.paper.reproduce` gathers the results and calls
 :func:`comparison_rows`.
 """
 

@@ -5,17 +5,17 @@ system (Eq. 22) with the rope stiffness ``K_r = n_r E_r A_r / l_R0`` taken
 constant at the initial length (the paper's section 4: "released close to the
 installation platform") and the rope damping ``C_r`` of the problem. The winch
 starts abruptly at ``v0`` while the crane tip heaves ``A sin(2 pi f t + phi)``;
-the equipment starts at rest (NOTES.md item 2). The largest ``v0`` for which
+the equipment starts at rest (paper note 2). The largest ``v0`` for which
 the acceleration stays within ``accel_limit_g * g`` is the maximum release
 velocity. Three readings are computed:
 
 - the paper's Eq. (30), with the corrected ``beta`` (the damped natural
-  frequency) and with the printed one (twice as large, NOTES.md item 1):
-  :func:`isolator_opt.closed_form.paper_max_release_velocity`;
+  frequency) and with the printed one (twice as large, paper note 1):
+  :func:`isolator_opt.paper.closed_form.paper_max_release_velocity`;
 - the exact maximum of the closed form (24) over the whole window, two-sided
   (``|a| <= limit``: the first, positive transient peak near ``beta t = pi/2``
   binds) and one-sided (``a >= -limit``, the paper's criterion, the trough
-  near ``beta t = 3 pi / 2``): :func:`isolator_opt.closed_form.exact_max_release_velocity`.
+  near ``beta t = 3 pi / 2``): :func:`isolator_opt.paper.closed_form.exact_max_release_velocity`.
 
 The window (``duration``)
 -------------------------
@@ -107,7 +107,7 @@ def eq30_release_velocity(
 ) -> Any:
     """Eq. (30) as one expression, for NumPy arrays (broadcast) or CasADi symbols.
 
-    The same chain as :func:`isolator_opt.closed_form.paper_max_release_velocity`
+    The same chain as :func:`isolator_opt.paper.closed_form.paper_max_release_velocity`
     (equilibrium start, ``dz1/dt(0) = 0``), written with ``xp.sqrt`` and
     ``xp.exp`` only so that it evaluates a whole Fig. 4 grid at once
     (``xp=numpy``) or gives IPOPT exact derivatives (``xp=casadi``).
@@ -325,7 +325,7 @@ def numerical_check(
     Its acceleration (the right-hand side) is sampled at 1/400 of the faster
     period on the dense output and each extreme refined on the samples next
     to it (bounded Brent). The closed form's extremes are
-    :func:`isolator_opt.closed_form.exact_peak_acceleration`.
+    :func:`isolator_opt.paper.closed_form.exact_peak_acceleration`.
 
     Parameters
     ----------
@@ -549,7 +549,7 @@ def _exact_grid(
     every sampled local extremum within 2 % of the sampled extreme. The
     answer is the smallest upper bound if it is >= max(largest lower bound, 0),
     else NaN; the same definition as
-    :func:`isolator_opt.closed_form.exact_max_release_velocity`.
+    :func:`isolator_opt.paper.closed_form.exact_max_release_velocity`.
     """
     basis = _Basis(system, phase)
     out = np.full((amplitudes.size, frequencies.size), np.nan)
@@ -632,7 +632,7 @@ def release_velocity_grid(
         or the exact maximum of the closed form, two-sided ``|a| <= limit`` or
         one-sided ``a >= -limit`` (vectorised over amplitudes, see
         :func:`_exact_grid`; it agrees with
-        :func:`isolator_opt.closed_form.exact_max_release_velocity` to about
+        :func:`isolator_opt.paper.closed_form.exact_max_release_velocity` to about
         1e-12 relative).
     phase : float, optional
         Heave phase, rad.

@@ -64,7 +64,7 @@ def reproduce(
     dict
         ``release``, ``calibration``, ``dae_release``, ``fig4``, ``fig5``,
         ``fig6`` (a :class:`DampingSweep`), ``fig7`` (a
-        :class:`SeaStateSweep`), ``rows`` (:class:`~isolator_opt.comparison.ComparisonRow`)
+        :class:`SeaStateSweep`), ``rows`` (:class:`~isolator_opt.paper.comparison.ComparisonRow`)
         and ``timings`` (s per part).
     """
     settings = settings or ReproduceSettings()
@@ -149,7 +149,18 @@ def fig5_cases(problem: Problem, with_hybrid: bool) -> list[dict[str, Any]]:
 
 
 def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.ComparisonRow]:
-    """One row per number or claim of NOTES.md "What the paper reports"."""
+    """One row per number or claim the paper reports (``docs/paper-notes.md``), figure by figure."""
+    return [
+        *_release_rows(report),
+        *_fig4_rows(report),
+        *_fig5_rows(problem, report),
+        *_fig6_rows(report),
+        *_fig7_rows(report),
+    ]
+
+
+def _release_rows(report: dict[str, Any]) -> list[cmp.ComparisonRow]:
+    """Section 4's maximum release velocity: Eq. (30) with both betas, the exact peak, the DAE's."""
     rows: list[cmp.ComparisonRow] = []
     rel = report["release"]
     printed = rel["paper_printed"]["m_per_min"]
@@ -171,7 +182,8 @@ def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.Compar
             PAPER_RELEASE_VELOCITY_M_PER_MIN,
             corrected,
             None,
-            "with the corrected beta (NOTES 1) the same rope allows 3.5x more; no plausible rope gives 9.17 this way",
+            "with the corrected beta (paper note 1) the same rope allows 3.5x more; no plausible rope gives 9.17"
+            " this way",
         )
     )
     rows.append(
@@ -180,9 +192,15 @@ def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.Compar
             PAPER_RELEASE_VELOCITY_M_PER_MIN,
             exact,
             None,
-            f"the exact peak of Eq. (24) over the lowering (NOTES 3); the full DAE gives {_mpm(dae)} m/min",
+            f"the exact peak of Eq. (24) over the lowering (paper note 3); the full DAE gives {_mpm(dae)} m/min",
         )
     )
+    return rows
+
+
+def _fig4_rows(report: dict[str, Any]) -> list[cmp.ComparisonRow]:
+    """Fig. 4: the release-velocity map's low corner and its infeasible corner."""
+    rows: list[cmp.ComparisonRow] = []
     grid = report["fig4"]
     low = grid["maps"]["paper-printed"][0, 0]
     rows.append(
@@ -204,6 +222,12 @@ def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.Compar
             f"exact closed form at {grid['amplitudes'][-1]:.1f} m, {grid['frequencies'][-1]:.2f} Hz",
         )
     )
+    return rows
+
+
+def _fig5_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.ComparisonRow]:
+    """Fig. 5: the four peaks, the two landing instants, the damping laws and the rope."""
+    rows: list[cmp.ComparisonRow] = []
     weight = problem.total_mass * GRAVITY
     fig5 = {(c["stiffness"], c["damping_law"]): c for c in report["fig5"]}
     for (stiffness, law), case in fig5.items():
@@ -287,6 +311,12 @@ def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.Compar
                 "the stroke end is a bumper here (1e8 N/m); a rigid stop makes the peak an impulse",
             )
         )
+    return rows
+
+
+def _fig6_rows(report: dict[str, Any]) -> list[cmp.ComparisonRow]:
+    """Fig. 6: the peak against damping, for each law."""
+    rows: list[cmp.ComparisonRow] = []
     f6: DampingSweep = report["fig6"]
     for law in ("quadratic", "linear"):
         rows.append(
@@ -308,6 +338,12 @@ def comparison_rows(problem: Problem, report: dict[str, Any]) -> list[cmp.Compar
             "compared from the first touchdown on, K 2e6",
         )
     )
+    return rows
+
+
+def _fig7_rows(report: dict[str, Any]) -> list[cmp.ComparisonRow]:
+    """Fig. 7: where quadratic damping beats linear over the sea states."""
+    rows: list[cmp.ComparisonRow] = []
     f7: SeaStateSweep = report["fig7"]
     holds, shares = cmp.quadratic_gain_grows_with_sea(
         f7.amplitudes, f7.frequencies, f7.peak_accel["linear"], f7.peak_accel["quadratic"]

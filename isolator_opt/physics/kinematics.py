@@ -31,7 +31,7 @@ class BodyGeometry:
 
 
 def body_geometry(P: dict[str, Any], z1: Any, theta: Any) -> BodyGeometry:
-    """The kinematics of MODEL.md: body point (xb, zb) at ``z1 + xb sin(theta) + zb cos(theta)``."""
+    """The kinematics of docs/model.md: body point (xb, zb) at ``z1 + xb sin(theta) + zb cos(theta)``."""
     R, L, H = P["R"], P["L"], P["H"]
 
     def height(xb: Any, zb: Any, z1_: Any, th_: Any) -> Any:
@@ -66,7 +66,7 @@ def body_equations(
     enters ``F_body`` as ``-N_i * arms[i]`` (the same directions carry the
     constraint forces of the hybrid method). ``derived``: Lagrange's equations
     of the kinetic energy of G and the rotation, generalised forces from the
-    virtual work. ``paper``: Eq. (3), (4) and (15) as printed (NOTES 9-10).
+    virtual work. ``paper``: Eq. (3), (4) and (15) as printed (paper notes 9-10).
     """
     m1, I_G, R, L, H, g = P["m1"], P["I_G"], P["R"], P["L"], P["H"], P["g"]
     qb, qbd = q[:2], qd[:2]

@@ -1,6 +1,6 @@
 """Results of a landing simulation: time series, metrics and their JSON form.
 
-The metrics are the ones of MODEL.md "What a simulation reports", read off
+The metrics are the ones of docs/model.md "What a simulation reports", read off
 the output grid (so a peak is resolved to the grid spacing; the default 2 ms
 resolves the touchdown spikes of the paper case, see the README). Event
 thresholds, each with its reason:
@@ -53,7 +53,7 @@ class ContactEvent:
 
 @dataclass(frozen=True)
 class LandingMetrics:
-    """What a landing simulation reports (MODEL.md); SI units, None where it did not happen."""
+    """What a landing simulation reports (docs/model.md); SI units, None where it did not happen."""
 
     peak_accel: float
     """most negative a_G over the whole run, m/s2"""
@@ -122,7 +122,7 @@ class LandingResult:
         Differential states (``z1``, ``theta``, ``gap_B``, ``gap_C`` and rates) and
         the scaled algebraic contact forces.
     outputs : dict of str to ndarray
-        :data:`isolator_opt.model.OUTPUT_NAMES` on the grid; 2-row arrays are (B, C).
+        :data:`isolator_opt.physics.outputs.OUTPUT_NAMES` on the grid; 2-row arrays are (B, C).
     metrics : LandingMetrics
     solver : dict
         Integrator, tolerances, step counts, ``wall_time_s``.

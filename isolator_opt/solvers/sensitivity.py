@@ -19,8 +19,9 @@ Why this form, measured on the paper case and on 10 touchdown designs
 
 - casadi's own integrator sensitivities: 1.0 s for two parameters over 30 s
   against 0.15 s, and ``calc_ic`` fails when the per-state tolerances that the
-  contact gaps need are set; CASADI-NOTES records wrong joint Jacobians
-  (casadi issue 4383) and failing adjoints on this kind of DAE;
+  contact gaps need are set; casadi's joint Jacobians with respect to three
+  or more parameters came out wrong (casadi issue 4383, reproduced in 3.8.2),
+  and its adjoints failed on this DAE (``IDASolveB``, IDA_ERR_FAIL);
 - keeping ``S_z`` as algebraic unknowns (``augmented``): the contact force's
   sensitivity reaches ~1e7 per unit w during a touchdown and IDAS's corrector
   failed (IDA_CONV_FAIL at h ~ 1e-16) on 6 of the 10 designs; the reduced
@@ -65,7 +66,7 @@ SENSITIVITY_OUTPUTS = (
     "rope_tension",
     "release_velocity",
 )
-"""Outputs whose derivatives the optimiser reads (see :data:`isolator_opt.model.OUTPUT_NAMES`)."""
+"""Outputs whose derivatives the optimiser reads (see :data:`isolator_opt.physics.outputs.OUTPUT_NAMES`)."""
 
 
 @dataclass(frozen=True)
@@ -290,7 +291,7 @@ def _casadi_forward(
     grid = output_grid(duration, interval)
     opts = idas_options(reltol, abstol, max_num_steps, False)
     opts.pop("abstolv")
-    opts.update({"ad_weight": 0, "ad_weight_sp": 0})  # forward mode (adjoints fail on this DAE, CASADI-NOTES)
+    opts.update({"ad_weight": 0, "ad_weight_sp": 0})  # forward mode (adjoints failed on this DAE)
     F = idas_integrator("landing_casadi_forward", model.dae, grid, opts)
     nx, nz, nw = model.dae["x"].numel(), model.dae["z"].numel(), directions.size
     n_p = model.dae["p"].numel()
@@ -336,7 +337,7 @@ def simulate_sensitivities(
     Parameters
     ----------
     structure : ModelStructure
-        The model (as :func:`isolator_opt.model.build_model`).
+        The model (as :func:`isolator_opt.physics.model.build_model`).
     p : ndarray
         The full numerical parameter vector (:meth:`LandingModel.parameter_vector`).
     directions : Directions

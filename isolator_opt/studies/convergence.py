@@ -2,7 +2,7 @@
 
 The smooth DAE approximates the hard contact problem; this is how a user
 checks that the default widths are small enough for the number they care
-about (see :meth:`isolator_opt.parameters.Smoothing.scaled` for the path:
+about (see :meth:`isolator_opt.config.Smoothing.scaled` for the path:
 contact gaps as ``factor**2``, every other width as ``factor``).
 """
 

@@ -1,7 +1,7 @@
 r"""The paper's method: an event-driven hybrid simulation with rigid contacts.
 
 The same bodies, kinematics, forces and inputs as the smooth DAE of
-:mod:`isolator_opt.model` (and the same ``derived`` / ``paper`` variants), with
+:mod:`isolator_opt.physics.model` (and the same ``derived`` / ``paper`` variants), with
 every contact rigid and exact instead of smoothed: the platform under each
 plunger, the extension stop that carries a hanging plunger, and the stroke end.
 Between events the active contacts are bilateral constraints ``Phi(q) = 0``
@@ -26,10 +26,10 @@ the lowest fully extended attachment point at t = 0); ``gap_i = z_p - p_i``.
 
 Equations: ``M(q) q'' = F(t, q, q') + G_A(q)^T lambda_A`` with, for the
 ``derived`` variant, the Lagrangian mass matrix and velocity terms of
-:mod:`isolator_opt.model` (built here with CasADi from the same kinematics),
+:mod:`isolator_opt.physics.model` (built here with CasADi from the same kinematics),
 and for ``paper`` the diagonal mass matrix and Eq. (3), (4), (15) as model.py
 writes them (rope counted once, plungers from their own force balance,
-NOTES 9-10). ``F`` holds gravity, the rope ``F_r = max(0, K_r e + C_r de/dt)``
+paper notes 9-10). ``F`` holds gravity, the rope ``F_r = max(0, K_r e + C_r de/dt)``
 for ``e >= 0`` (else 0), ``K_r = n E A / l(t)``, and the isolator law
 ``ISOLATOR_LAWS[law]`` with velocity width 0 (exact ``|v|``): nothing smoothed.
 
@@ -118,7 +118,7 @@ Samples: the output grid, and at every event a sample at ``t_e`` (before the
 event, the old active set) and one at ``t_e +`` :data:`POST_EVENT_OFFSET` (after
 it), plus samples every ``solver.refine_interval`` for ``solver.refine_window``
 after it. An impact's acceleration is an impulse and is on no sample: the
-samples show the accelerations just before and just after (NOTES, "Where the
+samples show the accelerations just before and just after (paper notes, "Where the
 paper stops").
 
 The initial state: equipment at rest, ``theta = theta0``, hanging in static

@@ -305,7 +305,7 @@ def simulate_hybrid(
     ----------
     problem : Problem
         The validated problem. Used: the physics, as by
-        :func:`isolator_opt.simulate.simulate` but without the ``smoothing``
+        :func:`isolator_opt.solvers.simulate.simulate` but without the ``smoothing``
         section and the bumper stiffnesses and dampings (the stops are rigid);
         ``solver.duration``; ``solver.output_interval`` (the regular output
         grid); ``solver.refine_interval`` and ``solver.refine_window`` (dense

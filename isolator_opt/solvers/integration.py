@@ -1,0 +1,212 @@
+"""IDAS runs of the landing DAE: the cached integrators, their zero-copy calls, and the outputs on a grid.
+
+Every integrator is built once per process for each (model structure, grid,
+tolerances) and cached, so that a sweep over sea states or designs with the
+same structure only pays for the integration; every thread calls it through
+a buffer of its own (:func:`~isolator_opt.solvers.casadi_tools.thread_buffer`).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..config import Problem, Solver
+from ..errors import SolverError
+from ..physics.model import OUTPUT_NAMES, ModelStructure, build_model
+from .casadi_tools import (
+    BufferedFunction,
+    idas_integrator,
+    idas_options,
+    idas_status,
+    output_grid,
+    pointwise_map,
+    thread_buffer,
+)
+
+__all__ = [
+    "METRIC_OUTPUTS",
+    "evaluate_outputs",
+    "integrator_for",
+    "integrator_for_buffered",
+    "jit_for",
+    "run_partial",
+    "run_to_end",
+    "window_integrator",
+]
+
+
+@functools.lru_cache(maxsize=16)
+def _integrator(
+    structure: ModelStructure,
+    duration: float,
+    output_interval: float,
+    reltol: float,
+    abstol: float,
+    max_num_steps: int,
+    jit: bool,
+) -> ca.Function:
+    model = build_model(structure)
+    grid = output_grid(duration, output_interval)
+    return idas_integrator("landing", model.dae, grid, idas_options(reltol, abstol, max_num_steps, jit))
+
+
+METRIC_OUTPUTS = (
+    "a_G",
+    "v_G",
+    "theta_rate",
+    "delta",
+    "delta_rate",
+    "attach_velocity",
+    "platform_force",
+    "extension_force",
+    "endstop_force",
+    "rope_tension",
+    "rope_elongation",
+)
+"""The outputs that the metrics and the refinement need (``simulate(..., outputs="metrics")``)."""
+
+
+@functools.lru_cache(maxsize=32)
+def _output_function(structure: ModelStructure, names: tuple[str, ...]) -> ca.Function:
+    model = build_model(structure)
+    ins = model.outputs.sx_in()
+    values = model.outputs.call(ins)
+    all_names = model.outputs.name_out()
+    picked = [values[all_names.index(n)] for n in names]
+    return ca.Function("landing_outputs", ins, picked, ["t", "x", "z", "p"], list(names))
+
+
+@functools.lru_cache(maxsize=32)
+def _mapped_outputs(structure: ModelStructure, n_points: int, names: tuple[str, ...], jit: bool) -> ca.Function:
+    return pointwise_map(_output_function(structure, names), n_points, jit)
+
+
+@functools.lru_cache(maxsize=16)
+def window_integrator(
+    structure: ModelStructure,
+    window: float,
+    interval: float,
+    reltol: float,
+    abstol: float,
+    max_num_steps: int,
+    jit: bool,
+) -> ca.Function:
+    """IDAS on a short window starting at a time given as the last parameter."""
+    model = build_model(structure)
+    dae = model.dae
+    start = ca.SX.sym("window_start")
+    shifted = {
+        "t": dae["t"],
+        "x": dae["x"],
+        "z": dae["z"],
+        "p": ca.vertcat(dae["p"], start),
+        "ode": ca.substitute(dae["ode"], dae["t"], dae["t"] + start),
+        "alg": ca.substitute(dae["alg"], dae["t"], dae["t"] + start),
+    }
+    grid = output_grid(window, interval)
+    return idas_integrator("landing_window", shifted, grid, idas_options(reltol, abstol, max_num_steps, jit))
+
+
+def _integrator_key(problem: Problem) -> tuple[Any, ...]:
+    s = problem.solver
+    return (
+        ModelStructure.from_problem(problem),
+        s.duration,
+        s.output_interval,
+        s.reltol,
+        s.abstol,
+        s.max_num_steps,
+        s.jit,
+    )
+
+
+def integrator_for(problem: Problem) -> ca.Function:
+    """The cached IDAS integrator for ``problem``'s structure, grid and tolerances."""
+    return _integrator(*_integrator_key(problem))
+
+
+def integrator_for_buffered(problem: Problem) -> BufferedFunction:
+    """:func:`integrator_for`, wrapped for zero-copy calls (this thread's buffer of the cached integrator)."""
+    return thread_buffer(integrator_for(problem))
+
+
+def jit_for(solver: Solver, factor: float) -> bool:
+    """Whether to compile an integrator of the retry path ``factor`` x tighter.
+
+    The tighter ones integrate a second or less, in a few landings of a
+    sweep: their compilation (0.3 s per worker process) would cost more than
+    it saves, so only the problem's own tolerances are compiled.
+    """
+    return bool(solver.jit) and factor == 1.0
+
+
+def run_partial(
+    integrator: BufferedFunction, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, x_out: np.ndarray, z_out: np.ndarray
+) -> tuple[int, SolverError | None]:
+    """One IDAS run that may fail part-way; its rows go into ``x_out``/``z_out`` (as many as fit).
+
+    Returns the number of rows written (the output points reached before
+    any failure) and the failure, if any. casadi writes each output point
+    into the result buffers as it reaches it, so the rows before a failure are
+    IDAS's accepted solution; the rows after it are detected as NaN.
+    """
+    for res in integrator.res[:2]:
+        res[:] = np.nan
+    failure = None
+    try:
+        integrator(x0=x0, z0=z0, p=p)
+    except RuntimeError as err:
+        failure = SolverError(f"IDAS failed: {err}", idas_status(str(err)))
+    x = integrator.res[0].reshape(-1, x0.size)  # column-major n x N nonzeros = rows of N x n
+    z = integrator.res[1].reshape(-1, z0.size)
+    finite = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(z), axis=1)
+    reached = int(np.argmin(finite)) if not finite.all() else finite.size
+    if failure is None and reached < finite.size:
+        failure = SolverError("IDAS returned non-finite states", "NAN_STATE")
+    n = min(reached, x_out.shape[0])
+    x_out[:n] = x[:n]
+    z_out[:n] = z[:n]
+    return n, failure
+
+
+def run_to_end(
+    integrator: BufferedFunction, x0: np.ndarray, z0: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """One IDAS run that must reach its last output point; states and algebraic variables as (N, n) arrays."""
+    n = integrator.res[0].size // x0.size
+    x, z = np.empty((n, x0.size)), np.empty((n, z0.size))
+    _, failure = run_partial(integrator, x0, z0, p, x, z)
+    if failure is not None:
+        raise failure
+    return x, z
+
+
+def evaluate_outputs(
+    structure: ModelStructure,
+    t: np.ndarray,
+    x: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    names: tuple[str, ...] = OUTPUT_NAMES,
+    jit: bool = False,
+) -> dict[str, np.ndarray]:
+    """The model's named outputs at every time of ``t``.
+
+    ``x`` (N x 8) and ``z`` (N x 2) hold one state per row. Scalar outputs
+    come back as arrays of shape (N,), 2-vectors as (2, N). ``names`` picks
+    a subset of :data:`isolator_opt.physics.outputs.OUTPUT_NAMES`; ``jit`` compiles the
+    output function (once per structure and subset).
+    """
+    n = t.size
+    fn = thread_buffer(_mapped_outputs(structure, n, tuple(names), jit))
+    values = fn(t=t, x=x.T, z=z.T, p=p)  # 8 x N column-major = the rows of x
+    out = {}
+    for j, name in enumerate(names):
+        rows = fn.function.size1_out(j)
+        arr = values[j].reshape(n, rows).T.copy()
+        out[name] = arr[0] if rows == 1 else arr
+    return out
