@@ -330,9 +330,7 @@ def run_benchmark(
     if include_jit:
         jitted = plain.replace(solver={"jit": True})
         try:
-            jit_integrator, compile_s = _timed_cold(
-                _integration._integrator, *_integration._integrator_key(jitted)
-            )
+            jit_integrator, compile_s = _timed_cold(_integration._integrator, *_integration._integrator_key(jitted))
             jit_entry, _, _ = _idas_timings(jitted, model, jit_integrator, repeats)
         except Exception as err:  # noqa: BLE001 - any compiler or loader failure only skips the JIT run
             notes.append(f"JIT skipped: {type(err).__name__}: {str(err).strip().splitlines()[0][:200]}")

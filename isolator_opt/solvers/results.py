@@ -216,70 +216,14 @@ def compute_metrics(problem: Problem, t: np.ndarray, outputs: dict[str, np.ndarr
 
     k_peak = int(np.argmin(a))
     k_abs = int(np.argmax(np.abs(a)))
-    if first_landing is not None:
-        window = t >= first_landing
-        a_land = a[window]
-        k_land = int(np.argmin(a_land))
-        peak_land: float | None = float(a_land[k_land])
-        peak_land_time: float | None = float(t[window][k_land])
-        peak_abs_land: float | None = float(np.max(np.abs(a_land)))
-    else:
-        peak_land = peak_land_time = peak_abs_land = None
-
-    stroke = problem.isolator.stroke
-    delta = outputs["delta"]
-    endstop_hit, endstop_velocity = [], []
-    for i in range(2):
-        over = np.flatnonzero(delta[i] >= stroke)
-        endstop_hit.append(bool(over.size))
-        if over.size:
-            k = int(over[0])
-            when = _crossing_time(t, delta[i] - stroke, k) if k > 0 else float(t[0])
-            endstop_velocity.append(_interp(t, outputs["delta_rate"][i], when))
-        else:
-            endstop_velocity.append(None)
-
-    catches = []
-    for i, name in enumerate(ISOLATORS):
-        # an arrival counts once the isolator had opened by CATCH_OPENING since the last one
-        # (a rigid stop's drift makes delta hover about 0 while the plunger hangs)
-        extended = delta[i] <= 0.0
-        last = 0
-        for k in np.flatnonzero(np.diff(extended.astype(int)) > 0) + 1:
-            if np.max(delta[i][last:k]) > CATCH_OPENING:
-                when = _crossing_time(t, delta[i], k)
-                velocity = _interp(t, outputs["delta_rate"][i], when)
-                catches.append({"time": when, "isolator": name, "velocity": velocity})
-            last = k
-    catches.sort(key=lambda c: c["time"])
-
+    peak_land, peak_land_time, peak_abs_land = _landing_peaks(t, a, first_landing)
+    endstop_hit, endstop_velocity = _endstop_arrivals(problem, t, outputs)
     tension = outputs["rope_tension"]
-    slack = outputs["rope_elongation"] < 0
-    slack_intervals = _intervals(t, slack)
-    snaps = []
-    for k, (_, end) in enumerate(slack_intervals):
-        if end is None:
-            continue
-        nxt = slack_intervals[k + 1][0] if k + 1 < len(slack_intervals) else None
-        sel = (t >= end) & (t <= (nxt if nxt is not None else t[-1]))
-        snaps.append({"time": end, "peak_tension": float(tension[sel].max())})
+    slack_intervals, snaps = _rope_slack(t, outputs)
     min_tension = float(tension[t >= first_landing].min()) if first_landing is not None else None
-
     weight = problem.total_mass * GRAVITY
-    half_width = problem.equipment.width / 2
-    plunger_weight = np.array(problem.plunger_weights)
-    both_down = np.all(outputs["platform_force"] > CONTACT_FRACTION * plunger_weight[:, None], axis=0)
-    at_rest = (
-        both_down
-        & (tension < SLACK_TENSION_FRACTION * weight)
-        & (np.abs(outputs["v_G"]) < REST_SPEED)
-        & (np.abs(outputs["theta_rate"]) * half_width < REST_SPEED)
-    )
-    completion: float | None = None
-    if at_rest[-1]:
-        not_rest = np.flatnonzero(~at_rest)
-        completion = float(t[not_rest[-1] + 1]) if not_rest.size else float(t[0])
-
+    delta = outputs["delta"]
+    stroke = problem.isolator.stroke
     cause = _peak_cause(float(t[k_peak]), first_landing, events, outputs["endstop_force"][:, k_peak], weight)
     return LandingMetrics(
         peak_accel=float(a[k_peak]),
@@ -296,14 +240,98 @@ def compute_metrics(problem: Problem, t: np.ndarray, outputs: dict[str, np.ndarr
         stroke_margin=[float(stroke - delta[i].max()) for i in range(2)],
         endstop_hit=endstop_hit,
         endstop_velocity=endstop_velocity,
-        extension_stop_catches=catches,
+        extension_stop_catches=_extension_stop_catches(t, outputs),
         min_tension_after_landing=min_tension,
         peak_tension=float(tension.max()),
         rope_slack_intervals=slack_intervals,
         snap_events=snaps,
-        completion_time=completion,
+        completion_time=_completion_time(problem, t, outputs),
         final_corner_speed=float(np.max(np.abs(outputs["attach_velocity"][:, t >= t[-1] - 1.0]))),
     )
+
+
+def _landing_peaks(
+    t: np.ndarray, a: np.ndarray, first_landing: float | None
+) -> tuple[float | None, float | None, float | None]:
+    """Most negative ``a_G``, its time, and the largest ``|a_G|``, from the first touchdown on."""
+    if first_landing is None:
+        return None, None, None
+    window = t >= first_landing
+    a_land = a[window]
+    k_land = int(np.argmin(a_land))
+    return float(a_land[k_land]), float(t[window][k_land]), float(np.max(np.abs(a_land)))
+
+
+def _endstop_arrivals(
+    problem: Problem, t: np.ndarray, outputs: dict[str, np.ndarray]
+) -> tuple[list[bool], list[float | None]]:
+    """Whether each isolator reached its stroke end, and its closing velocity when it first did."""
+    stroke = problem.isolator.stroke
+    delta = outputs["delta"]
+    endstop_hit, endstop_velocity = [], []
+    for i in range(2):
+        over = np.flatnonzero(delta[i] >= stroke)
+        endstop_hit.append(bool(over.size))
+        if over.size:
+            k = int(over[0])
+            when = _crossing_time(t, delta[i] - stroke, k) if k > 0 else float(t[0])
+            endstop_velocity.append(_interp(t, outputs["delta_rate"][i], when))
+        else:
+            endstop_velocity.append(None)
+    return endstop_hit, endstop_velocity
+
+
+def _extension_stop_catches(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    """Every arrival at the extension stop after the isolator had opened, in time order."""
+    delta = outputs["delta"]
+    catches = []
+    for i, name in enumerate(ISOLATORS):
+        # an arrival counts once the isolator had opened by CATCH_OPENING since the last one
+        # (a rigid stop's drift makes delta hover about 0 while the plunger hangs)
+        extended = delta[i] <= 0.0
+        last = 0
+        for k in np.flatnonzero(np.diff(extended.astype(int)) > 0) + 1:
+            if np.max(delta[i][last:k]) > CATCH_OPENING:
+                when = _crossing_time(t, delta[i], k)
+                velocity = _interp(t, outputs["delta_rate"][i], when)
+                catches.append({"time": when, "isolator": name, "velocity": velocity})
+            last = k
+    catches.sort(key=lambda c: c["time"])
+    return catches
+
+
+def _rope_slack(
+    t: np.ndarray, outputs: dict[str, np.ndarray]
+) -> tuple[list[list[float | None]], list[dict[str, float]]]:
+    """The rope's slack intervals, and each re-tensioning with its peak tension until the next slack."""
+    tension = outputs["rope_tension"]
+    slack_intervals = _intervals(t, outputs["rope_elongation"] < 0)
+    snaps = []
+    for k, (_, end) in enumerate(slack_intervals):
+        if end is None:
+            continue
+        nxt = slack_intervals[k + 1][0] if k + 1 < len(slack_intervals) else None
+        sel = (t >= end) & (t <= (nxt if nxt is not None else t[-1]))
+        snaps.append({"time": end, "peak_tension": float(tension[sel].max())})
+    return slack_intervals, snaps
+
+
+def _completion_time(problem: Problem, t: np.ndarray, outputs: dict[str, np.ndarray]) -> float | None:
+    """From when on both plungers are down, the rope slack and the equipment at rest, until the end (None: never)."""
+    weight = problem.total_mass * GRAVITY
+    half_width = problem.equipment.width / 2
+    plunger_weight = np.array(problem.plunger_weights)
+    both_down = np.all(outputs["platform_force"] > CONTACT_FRACTION * plunger_weight[:, None], axis=0)
+    at_rest = (
+        both_down
+        & (outputs["rope_tension"] < SLACK_TENSION_FRACTION * weight)
+        & (np.abs(outputs["v_G"]) < REST_SPEED)
+        & (np.abs(outputs["theta_rate"]) * half_width < REST_SPEED)
+    )
+    if not at_rest[-1]:
+        return None
+    not_rest = np.flatnonzero(~at_rest)
+    return float(t[not_rest[-1] + 1]) if not_rest.size else float(t[0])
 
 
 def _peak_cause(

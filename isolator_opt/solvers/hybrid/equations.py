@@ -109,17 +109,7 @@ def hybrid_functions(structure: ModelStructure) -> HybridFunctions:
     M[2, 2], M[3, 3] = masses
     F = ca.vertcat(F_body, masses[0] * g + N[0], masses[1] * g + N[1])
 
-    # -- constraints Phi_j >= 0, their Jacobians and force directions
-    phi = ca.vertcat(z_plat - plunger[0], z_plat - plunger[1], delta[0], delta[1], P["S"] - delta[0], P["S"] - delta[1])
-    J = ca.jacobian(phi, q)
-    phidot = ca.mtimes(J, qd)
-    Jdqd = ca.jtimes(phidot, q, qd)
-    G = ca.SX(J)
-    for i in range(2):
-        leg = ca.vertcat(arms[i], 0, 0)
-        leg[2 + i] = -1
-        G[2 + i, :] = leg.T
-        G[4 + i, :] = -leg.T
+    phi, J, phidot, Jdqd, G = _constraints(P, q, qd, z_plat, plunger, delta, arms)
     dynamics = ca.Function(
         "hybrid_dynamics",
         [t, x, p],
@@ -132,6 +122,7 @@ def hybrid_functions(structure: ModelStructure) -> HybridFunctions:
     qdd = ca.SX.sym("qdd", 4)
     lam = ca.SX.sym("lam", 6)
     e_pos = ca.fmax(e, 0)
+    # the potentials of the hard laws (energy checks of the undamped cases)
     V = -g * (m1 * geometry.z_G + masses[0] * plunger[0] + masses[1] * plunger[1]) + 0.5 * K_r * e_pos**2
     V += 0.5 * P["K"] * (delta[0] ** 2 + delta[1] ** 2)
     out_expr = output_table(
@@ -165,6 +156,28 @@ def hybrid_functions(structure: ModelStructure) -> HybridFunctions:
         list(out_expr),
     )
     return HybridFunctions(dynamics=dynamics, outputs=outputs)
+
+
+def _constraints(
+    P: dict[str, Any], q: Any, qd: Any, z_plat: Any, plunger: tuple[Any, Any], delta: list[Any], arms: list[Any]
+) -> tuple[Any, Any, Any, Any, Any]:
+    """The constraints ``Phi_j >= 0`` (:data:`CONSTRAINT_NAMES`): ``Phi``, ``J = dPhi/dq``, ``Phi'``, ``J' q'``, ``G``.
+
+    ``G`` is the direction in which each multiplier acts as a generalised
+    force: ``J`` itself, except that the stops act on the body along the
+    legs' arms (which differ from ``J`` only in the ``paper`` variant).
+    """
+    phi = ca.vertcat(z_plat - plunger[0], z_plat - plunger[1], delta[0], delta[1], P["S"] - delta[0], P["S"] - delta[1])
+    J = ca.jacobian(phi, q)
+    phidot = ca.mtimes(J, qd)
+    Jdqd = ca.jtimes(phidot, q, qd)
+    G = ca.SX(J)
+    for i in range(2):
+        leg = ca.vertcat(arms[i], 0, 0)
+        leg[2 + i] = -1
+        G[2 + i, :] = leg.T
+        G[4 + i, :] = -leg.T
+    return phi, J, phidot, Jdqd, G
 
 
 BAUMGARTE_FLOOR = 1e-300
