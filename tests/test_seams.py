@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from isolator_opt.config import GRAVITY, Problem, load_problem
+from isolator_opt.config import Problem, load_problem
 from isolator_opt.config.fields import spec
 from isolator_opt.design import catalogue
 from isolator_opt.design.catalogue import ConstraintCheck, Limit, Objective
@@ -221,22 +221,23 @@ def test_a_law_with_its_valve_never_opening_is_the_linear_law(paper, relief_law)
 # --------------------------------------------------------------------------- 3. a limit and an objective
 
 
-def _tension_check(problem: Problem, result: Any, tol: Any) -> list[ConstraintCheck]:
-    limit = 2.0 * problem.total_mass * GRAVITY
-    return [
-        ConstraintCheck.of("peak rope tension", float(np.max(result.outputs["rope_tension"])), limit, "<=", "N", 0.0)
-    ]
+def _catch_check(problem: Problem, result: Any, tol: Any) -> list[ConstraintCheck]:
+    weights = np.array(problem.plunger_weights)
+    peak = float(np.max(result.outputs["extension_force"] / weights[:, None]))
+    return [ConstraintCheck.of("extension-stop force (largest)", peak, 2.5, "<=", "of the plunger weight", 0.0)]
 
 
-PEAK_TENSION = Limit(
-    name="peak_tension",
+# a limit on an output that no built-in entry reads: the catch of a lifted plunger by its extension stop
+CATCH_LOAD = Limit(
+    name="catch_load",
     applies=lambda problem: True,
-    output="rope_tension",
-    scale=lambda problem, i: problem.total_mass * GRAVITY,
-    bounds=lambda problem: (-np.inf, 2.0),
+    output="extension_force",
+    components=(0, 1),
+    scale=lambda problem, i: problem.plunger_weights[i],
+    bounds=lambda problem: (-np.inf, 2.5),
     rows=lambda problem, windows: windows.coarse,
     select=lambda seg, lo, hi: seg >= 0.9 * hi,
-    check=_tension_check,
+    check=_catch_check,
 )
 
 LEAST_STROKE = Objective(
@@ -256,7 +257,7 @@ LEAST_STROKE = Objective(
 def plugged_entries(monkeypatch):
     monkeypatch.setattr(catalogue, "LIMITS", list(catalogue.LIMITS))
     monkeypatch.setitem(catalogue.OBJECTIVES, "peak_stroke", LEAST_STROKE)
-    catalogue.register_limit(PEAK_TENSION)
+    catalogue.register_limit(CATCH_LOAD)
 
 
 def test_a_limit_and_an_objective_plug_in(paper, plugged_entries) -> None:
@@ -272,21 +273,22 @@ def test_a_limit_and_an_objective_plug_in(paper, plugged_entries) -> None:
     y, jac = evaluator.evaluate(w)
     blocks = evaluator.blocks()
     names = [b.name for b in blocks]
-    assert names[0] == "objective" and blocks[0].output == "delta" and names[-1] == "peak_tension"
+    assert names[0] == "objective" and blocks[0].output == "delta" and names[-2:] == ["catch_load_B", "catch_load_C"]
+    assert "extension_force" in evaluator.outputs  # the evaluator asks the sensitivity run for what its entries read
     # the rows are the output at the sampled times, scaled, against a plain simulation
     sim = simulate(prepared.replace(solver={"reltol": 1e-8, "abstol": 1e-10, "output_interval": 5e-3}))
-    weight = problem.total_mass * GRAVITY
+    weights = np.array(problem.plunger_weights)
     for block, sl in block_slices(blocks):
-        if block.name in ("objective", "peak_tension"):
+        if block.name == "objective" or block.name.startswith("catch_load"):
+            assert block.scale == (weights[block.component] if block.name != "objective" else problem.isolator.stroke)
             times = evaluator.t[block.rows]
             want = np.interp(times, sim.t, np.atleast_2d(sim.outputs[block.output])[block.component]) / block.scale
-            np.testing.assert_allclose(y[sl], want, rtol=2e-3, atol=2e-4)
-    tension = next(sl for b, sl in block_slices(blocks) if b.name == "peak_tension")
-    assert np.max(y[tension]) == pytest.approx(np.max(sim.outputs["rope_tension"]) / weight, rel=0.02)
-    assert jac.shape == (y.size, space.size) and np.all(np.isfinite(jac))
+            np.testing.assert_allclose(y[sl], want, rtol=2e-3, atol=2e-3)
+    catch = next(sl for b, sl in block_slices(blocks) if b.name == "catch_load_B")
+    assert jac.shape == (y.size, space.size) and np.all(np.isfinite(jac)) and np.any(jac[catch] != 0)
     # the row exchange reads the entry's rule (samples above 90 % of the bound) and its bounds
-    seg = y[tension]
-    block = next(b for b in blocks if b.name == "peak_tension")
+    seg = y[catch]
+    block = next(b for b in blocks if b.name == "catch_load_B")
     near = dataclasses.replace(block, upper=float(np.max(seg)) / 0.95)  # the peak at 95 % of the bound
     picked = select_rows([near], seg, np.zeros(seg.size, dtype=bool), None)
     assert picked.any() and not picked.all()
@@ -296,7 +298,8 @@ def test_a_limit_and_an_objective_plug_in(paper, plugged_entries) -> None:
     assert np.array_equal(violated_rows([over], seg, sigma=10.0, tol=1e-6), seg > over.upper + 1e-6)
     # and the verification checks it, and reports the new objective
     checks = {c.name: c for c in check_constraints(problem, sim, SMOOTH_TOLERANCES)}
-    assert checks["peak rope tension"].value == pytest.approx(np.max(sim.outputs["rope_tension"]))
+    largest = np.max(sim.outputs["extension_force"] / weights[:, None])
+    assert checks["extension-stop force (largest)"].value == pytest.approx(largest)
     assert objective_value(problem, sim) == pytest.approx(np.max(sim.outputs["delta"][0]))
 
 

@@ -114,7 +114,7 @@ class Objective:
     name : str
         ``optimize.objective``.
     output, component : str, int
-        The model output (:data:`isolator_opt.solvers.sensitivity.SENSITIVITY_OUTPUTS`) and its row.
+        The model output (:data:`isolator_opt.physics.outputs.OUTPUT_NAMES`) and its row.
     scale : callable
         ``(problem) -> SI per scaled unit`` (g for an acceleration).
     upper_bound : callable
@@ -122,6 +122,8 @@ class Objective:
     window_start : callable
         ``(problem, t, values) -> index`` of the first minimised sample of a
         run (``values``: the run's outputs by name, arrays of shape (rows, N)).
+    window_outputs : tuple of str
+        The outputs ``window_start`` reads.
     value : callable
         ``(problem, result) -> SI value`` of the minimised quantity on a re-simulation (None: not defined there).
     description : callable
@@ -139,6 +141,7 @@ class Objective:
     value: Callable[[Problem, LandingResult], float | None]
     description: Callable[[Problem], str]
     unit: str
+    window_outputs: tuple[str, ...] = ()
 
     @staticmethod
     def select(mag_seg: np.ndarray, sigma: float | None) -> np.ndarray:
@@ -275,6 +278,7 @@ PEAK_ACCEL = register_objective(
             else "peak |a_G| over the whole run"
         ),
         unit="m/s2",
+        window_outputs=("platform_force",),
     )
 )
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..config import Problem
 from ..errors import SolverError
-from ..physics.model import ModelStructure, build_model
+from ..physics.model import OUTPUT_NAMES, ModelStructure, build_model
 from ..solvers.sensitivity import SensitivityRun, simulate_sensitivities
 from .catalogue import Limit, Objective, SampleWindows, applicable_limits, objective_for
 from .space import DesignSpace, time_shifted
@@ -125,6 +125,10 @@ class LandingEvaluator:
             scenario = time_shifted(problem, shift)
             self.scenarios.append(_Scenario(scenario, model.parameter_vector(scenario)))
         self.indices = [model.index(n) for n in space.names]
+        # the outputs the objective and the limits read, and only those (in the model's order)
+        needed = {self.objective.output, *self.objective.window_outputs}
+        needed |= {limit.output for limit in applicable_limits(problem) if limit.output is not None}
+        self.outputs = tuple(name for name in OUTPUT_NAMES if name in needed)
         o = problem.optimize
         self.stride = max(1, int(round(o.stroke_sample_interval / o.sample_interval)))
         self.t: np.ndarray | None = None
@@ -152,6 +156,7 @@ class LandingEvaluator:
                         abstol=o.abstol / factor,
                         max_num_steps=self.problem.solver.max_num_steps,
                         jit=o.jit,
+                        outputs=self.outputs,
                     )
                     break
                 except SolverError:

@@ -66,7 +66,7 @@ SENSITIVITY_OUTPUTS = (
     "rope_tension",
     "release_velocity",
 )
-"""Outputs whose derivatives the optimiser reads (see :data:`isolator_opt.physics.outputs.OUTPUT_NAMES`)."""
+"""Outputs whose derivatives the built-in objective and limits read (the default of :func:`simulate_sensitivities`)."""
 
 
 @dataclass(frozen=True)
@@ -113,8 +113,6 @@ class _System:
     algebraic_sensitivity: ca.Function
     """(t, [x; vec(S)], z, p) -> vec(S_z)"""
     initial: ca.Function
-    outputs: ca.Function
-    output_sizes: tuple[int, ...]
     E: ca.DM
     """dp/dw: the design's directions in the parameter vector"""
 
@@ -196,32 +194,44 @@ def _system(structure: ModelStructure, directions: Directions) -> _System:
         ["p"],
         ["x0", "z0"],
     )
+    return _System(aug, reduced, algebraic_sensitivity, initial, E)
+
+
+@functools.lru_cache(maxsize=16)
+def _outputs(
+    structure: ModelStructure, directions: Directions, names: tuple[str, ...]
+) -> tuple[ca.Function, tuple[int, ...]]:
+    """``(t, [x; vec(S)], [z; vec(S_z)], p) -> (y, dy/dw)`` for each output of ``names``, and each one's rows."""
+    model = build_model(structure)
+    E = _system(structure, directions).E
+    nx, nz, nw = model.dae["x"].numel(), model.dae["z"].numel(), directions.size
     ins = model.outputs.sx_in()
     values = model.outputs.call(ins)
-    names = model.outputs.name_out()
+    all_names = model.outputs.name_out()
     tt, xx, zz, pp = ins
     Ss = ca.SX.sym("S", nx, nw)
     Szs = ca.SX.sym("Sz", nz, nw)
     out_exprs, sizes = [], []
-    for name in SENSITIVITY_OUTPUTS:
-        y = values[names.index(name)]
+    for name in names:
+        y = values[all_names.index(name)]
         sizes.append(y.numel())
-        out_exprs += [y, ca.vec(variation(y, xx, zz, pp, Ss, Szs).T)]  # per point: w fastest, then rows
+        variation = ca.jacobian(y, xx) @ Ss + ca.jacobian(y, zz) @ Szs + ca.jacobian(y, pp) @ E
+        out_exprs += [y, ca.vec(variation.T)]  # per point: w fastest, then rows
     outputs = ca.Function(
         "sensitivity_outputs",
         [tt, ca.vertcat(xx, ca.vec(Ss)), ca.vertcat(zz, ca.vec(Szs)), pp],
         out_exprs,
         ["t", "x", "z", "p"],
-        [f"{kind}{name}" for name in SENSITIVITY_OUTPUTS for kind in ("", "d_")],
+        [f"{kind}{name}" for name in names for kind in ("", "d_")],
     )
-    return _System(aug, reduced, algebraic_sensitivity, initial, outputs, tuple(sizes), E)
+    return outputs, tuple(sizes)
 
 
 SENSITIVITY_METHODS = ("reduced", "augmented", "augmented_block_diagonal", "casadi_forward")
 """How the sensitivities are integrated, tried in this order (see :func:`simulate_sensitivities`)."""
 
 
-def _sensitivityidas_options(reltol: float, abstol: float, max_num_steps: int, nw: int) -> dict[str, Any]:
+def _sensitivity_idas_options(reltol: float, abstol: float, max_num_steps: int, nw: int) -> dict[str, Any]:
     opts = idas_options(reltol, abstol, max_num_steps, False)
     base = opts.pop("abstolv")
     nx = len(base) - 2
@@ -250,7 +260,7 @@ def _integrator(
 ) -> ca.Function:
     grid = output_grid(duration, interval)
     nw = directions.size
-    opts = _sensitivityidas_options(reltol, abstol, max_num_steps, nw)
+    opts = _sensitivity_idas_options(reltol, abstol, max_num_steps, nw)
     if method == "reduced":
         dae = _system(structure, directions).reduced_dae
         base = idas_options(reltol, abstol, max_num_steps, False)["abstolv"]
@@ -316,8 +326,10 @@ def _mapped_algebraic(structure: ModelStructure, directions: Directions, n_point
 
 
 @functools.lru_cache(maxsize=16)
-def _mapped_outputs(structure: ModelStructure, directions: Directions, n_points: int, jit: bool) -> ca.Function:
-    return pointwise_map(_system(structure, directions).outputs, n_points, jit)
+def _mapped_outputs(
+    structure: ModelStructure, directions: Directions, names: tuple[str, ...], n_points: int, jit: bool
+) -> ca.Function:
+    return pointwise_map(_outputs(structure, directions, names)[0], n_points, jit)
 
 
 def simulate_sensitivities(
@@ -331,8 +343,9 @@ def simulate_sensitivities(
     abstol: float,
     max_num_steps: int = 100000,
     jit: bool = False,
+    outputs: tuple[str, ...] = SENSITIVITY_OUTPUTS,
 ) -> SensitivityRun:
-    """One landing with the derivatives of :data:`SENSITIVITY_OUTPUTS` with respect to the design.
+    """One landing with the derivatives of ``outputs`` with respect to the design.
 
     Parameters
     ----------
@@ -352,6 +365,10 @@ def simulate_sensitivities(
         Compile the reduced sensitivity DAE and the output maps with the
         system C compiler (about 1 s once per structure and design space,
         then each run about 2.4x faster).
+    outputs : tuple of str
+        The model outputs (:data:`isolator_opt.physics.outputs.OUTPUT_NAMES`)
+        whose values and derivatives the run returns; default
+        :data:`SENSITIVITY_OUTPUTS`, what the built-in limits read.
 
     Notes
     -----
@@ -401,9 +418,10 @@ def simulate_sensitivities(
             + (f" (SUNDIALS: {said})" if said else ""),
             idas_status(str(last)),
         ) from last
-    out = thread_buffer(_mapped_outputs(structure, directions, t.size, jit))(t=t, x=x, z=z, p=p)
+    names = tuple(outputs)
+    out = thread_buffer(_mapped_outputs(structure, directions, names, t.size, jit))(t=t, x=x, z=z, p=p)
     values, jacobians = {}, {}
-    for k, (name, r) in enumerate(zip(SENSITIVITY_OUTPUTS, system.output_sizes, strict=True)):
+    for k, (name, r) in enumerate(zip(names, _outputs(structure, directions, names)[1], strict=True)):
         values[name] = out[2 * k].reshape(t.size, r).T.copy()
         jacobians[name] = out[2 * k + 1].reshape(t.size, r, directions.size).transpose(1, 0, 2).copy()
     return SensitivityRun(t, values, jacobians, steps, time.perf_counter() - start, method, tuple(solver_messages))
