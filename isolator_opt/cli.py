@@ -15,6 +15,7 @@ from pathlib import Path
 from .config import GRAVITY, Problem
 from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
+from .physics.laws import law_names
 from .solvers.results import ISOLATORS, LandingResult
 
 EXIT_BAD_INPUT = 2
@@ -442,7 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_sim = sub.add_parser("simulate", help="simulate one landing and print its summary")
     problem_args(p_sim)
-    p_sim.add_argument("--damping", choices=("linear", "quadratic"), help="isolator damping law")
+    p_sim.add_argument("--damping", choices=law_names(), help="isolator damping law (isolator-opt laws)")
     p_sim.add_argument(
         "--method",
         choices=("smooth", "hybrid"),
@@ -480,7 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_conv = sub.add_parser("converge", help="the metrics as all smoothing widths shrink (hard-limit check)")
     problem_args(p_conv, optional=True)
-    p_conv.add_argument("--damping", choices=("linear", "quadratic"), help="isolator damping law")
+    p_conv.add_argument("--damping", choices=law_names(), help="isolator damping law (isolator-opt laws)")
     p_conv.add_argument("--factors", default="2,1,0.5,0.25", help="smoothing factors, comma-separated")
     p_conv.set_defaults(func=_cmd_converge)
 

@@ -1,8 +1,9 @@
 """Results of a landing simulation: time series, metrics and their JSON form.
 
 The metrics are the ones of docs/model.md "What a simulation reports", read off
-the output grid (so a peak is resolved to the grid spacing; the default 2 ms
-resolves the touchdown spikes of the paper case, see the README). Event
+the output grid (5 ms by default) merged with the refinement windows around
+contact closings and extremes (0.05 ms, :mod:`isolator_opt.solvers.refinement`),
+so a peak is resolved to the spacing where it falls. Event
 thresholds, each with its reason:
 
 - a plunger is *on the platform* while the platform carries more than half
@@ -337,7 +338,7 @@ def _completion_time(problem: Problem, t: np.ndarray, outputs: dict[str, np.ndar
 def _peak_cause(
     when: float, first_landing: float | None, events: list[ContactEvent], endstop_force: np.ndarray, weight: float
 ) -> str:
-    """Name the event a peak comes from (see README, "Where the peaks come from")."""
+    """Name the event a peak comes from (``docs/model.md``, "What a simulation reports")."""
     if first_landing is None or when < first_landing:
         return "start transient (rope, before any touchdown)"
     if np.max(endstop_force) > 0.01 * weight:
