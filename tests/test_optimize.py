@@ -60,7 +60,7 @@ def _fd_check(problem, names, scales, keys, duration=30.0):
     p0 = model.parameter_vector(problem)
     directions = Directions(names, scales)
     kw = {"duration": duration, "interval": 5e-3, "reltol": 1e-8, "abstol": 1e-10}
-    run = simulate_sensitivities(structure, p0, directions, **kw)
+    run = simulate_sensitivities(structure, p0, directions, outputs=tuple(keys), **kw)
     h = 1e-4
     for j, name in enumerate(names):
         step = np.zeros_like(p0)

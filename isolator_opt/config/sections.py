@@ -57,7 +57,7 @@ class Isolator:
     damping_law: str = spec("-", "damping law of the hydraulic damper", law_names, "quadratic")
     law_parameters: NumberTable = spec(
         "the parameter's",
-        "extra parameters of the damping law, e.g. { knee_velocity = 0.3 } (the built-in laws have none)",
+        "extra parameters of the damping law, { name = value, ... } (isolator-opt laws; the built-in laws have none)",
         None,
         (),
     )
@@ -253,7 +253,10 @@ class Optimize:
     winch_speed_max: float = spec("m/s", "fastest release velocity", "positive", 0.2)
     winch_accel_max: float = spec("m/s2", "largest rate of change of the release velocity", "positive", 0.05)
     scenario_phases: int = spec(
-        "-", "wave phases optimised at once (evenly spaced from sea.phase); 1: the given phase", "integer>=1", 1
+        "-",
+        "wave phases optimised at once (time shifts evenly spaced over the sea's reference period); 1: the given one",
+        "integer>=1",
+        1,
     )
     verify_phases: int = spec("-", "wave phases of the worst-case sweep that checks every design", "integer>=1", 36)
     sample_interval: float = spec(

@@ -55,19 +55,6 @@ from .casadi_tools import (
     thread_buffer,
 )
 
-SENSITIVITY_OUTPUTS = (
-    "a_G",
-    "v_G",
-    "theta_rate",
-    "delta",
-    "delta_rate",
-    "attach_velocity",
-    "platform_force",
-    "rope_tension",
-    "release_velocity",
-)
-"""Outputs whose derivatives the built-in objective and limits read (the default of :func:`simulate_sensitivities`)."""
-
 
 @dataclass(frozen=True)
 class Directions:
@@ -343,7 +330,7 @@ def simulate_sensitivities(
     abstol: float,
     max_num_steps: int = 100000,
     jit: bool = False,
-    outputs: tuple[str, ...] = SENSITIVITY_OUTPUTS,
+    outputs: tuple[str, ...],
 ) -> SensitivityRun:
     """One landing with the derivatives of ``outputs`` with respect to the design.
 
@@ -367,8 +354,8 @@ def simulate_sensitivities(
         then each run about 2.4x faster).
     outputs : tuple of str
         The model outputs (:data:`isolator_opt.physics.outputs.OUTPUT_NAMES`)
-        whose values and derivatives the run returns; default
-        :data:`SENSITIVITY_OUTPUTS`, what the built-in limits read.
+        whose values and derivatives the run returns (the evaluator asks for
+        those its objective and limits read).
 
     Notes
     -----
