@@ -8,13 +8,14 @@ class of :data:`isolator_opt.physics.inputs.SEA_KINDS` or
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ProblemError
 from ..physics.inputs import PAYOUT_KINDS, SEA_KINDS, ConstantPayout, HeaveInput, PayoutInput, SinusoidSea
-from .fields import section_dict
+from .fields import fail, section_dict
 from .sections import Equipment, Isolator, Model, Optimize, Platform, Rope, Smoothing, Solver
 from .units import GRAVITY
 
@@ -26,6 +27,16 @@ KIND_SECTIONS: dict[str, tuple[Mapping[str, type], str]] = {
 
 REPLACE_SOURCE = "<Problem.replace>"
 """The ``source`` of errors in :meth:`Problem.replace`."""
+
+
+def require_problem(value: Any, what: str) -> Problem:
+    """``value`` if it is a :class:`Problem`, else a TypeError saying how to make one (for ``what``)."""
+    if isinstance(value, Problem):
+        return value
+    shown = f"{type(value).__name__} {value!r}" if isinstance(value, (str, os.PathLike)) else type(value).__name__
+    raise TypeError(
+        f"{what} takes a Problem (isolator_opt.load_problem(path or shipped name) makes one), got {shown}"
+    )
 
 
 @dataclass(frozen=True)
@@ -43,18 +54,32 @@ class Problem:
     model: Model = field(default_factory=Model)
     optimize: Optimize = field(default_factory=Optimize)
 
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in KIND_SECTIONS:
+                kinds = KIND_SECTIONS[f.name][0]
+                if type(value) not in kinds.values():
+                    expected = "a section class of one of the kinds " + ", ".join(kinds)
+                    fail(f.name, "kind", f"expected {expected}, got {type(value).__name__}", ", ".join(kinds))
+            elif not isinstance(value, _SECTION_TYPES[f.name]):
+                expected = _SECTION_TYPES[f.name].__name__
+                fail(f.name, "", f"expected a {expected} section, got {type(value).__name__}", expected)
+
     def replace(self, **sections: Mapping[str, Any]) -> Problem:
         """A copy with fields of sections replaced, e.g. ``replace(isolator={"stiffness": 2e5})``.
 
         A ``kind`` in the values of ``sea`` or ``payout`` switches the
         section's class; the fields the two kinds share keep their values
         unless given (``replace(payout={"kind": "schedule", "times": ...,
-        "velocities": ...})`` keeps the heave feedback gain).
+        "velocities": ...})`` keeps the heave feedback gain). The new
+        sections are checked as every section is (types, ranges, rules).
 
         Raises
         ------
         ProblemError
-            For a section or key the section (its kind) does not have.
+            For a section or key the section (its kind) does not have, or a
+            value that fails its check.
         """
         changes = {}
         section_names = [f.name for f in dataclasses.fields(self)]
@@ -101,3 +126,15 @@ class Problem:
         """Rope stiffness n E A / l_R0 at t = 0, N/m."""
         r = self.rope
         return r.falls * r.youngs_modulus * r.metallic_area / r.initial_length
+
+
+_SECTION_TYPES = {
+    "equipment": Equipment,
+    "isolator": Isolator,
+    "rope": Rope,
+    "platform": Platform,
+    "smoothing": Smoothing,
+    "solver": Solver,
+    "model": Model,
+    "optimize": Optimize,
+}

@@ -37,13 +37,12 @@ import dataclasses
 import difflib
 import os
 import tomllib
-import typing
 from collections.abc import Mapping, Sequence
 from functools import cache
 from typing import Any, NamedTuple
 
 from ..errors import ProblemError
-from .fields import NumberTable, RangeTable, check_value, choices, field_hints
+from .fields import NumberTable, RangeTable, blaming, check_value, choices, coerce, field_default, field_hints
 from .problem import KIND_SECTIONS, Problem
 from .shipped import resolve_problem, shipped_problems
 from .units import GRAVITY, M_PER_MIN
@@ -194,64 +193,12 @@ def _resolve(source: str, section: str, key: str) -> tuple[str, float]:
     return found or ("kind", 1.0)
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _coerce(source: str, dotted: str, hint: Any, value: Any) -> Any:
-    """``value`` converted to the annotated type ``hint``, or ProblemError.
-
-    float: int or float (not bool); int: int, or a float with an integral
-    value (3.0 -> 3); bool: bool only; str: str only; tuple[float, ...]: an
-    array (list or tuple) of numbers, stored as a tuple of float; tuple[str, ...]:
-    an array of strings.
-    """
-    expected: str
-    if hint is float:
-        expected = "a number"
-        if _is_number(value):
-            try:
-                return float(value)
-            except OverflowError:
-                expected = "a finite number"
-    elif hint is bool:
-        expected = "true or false"
-        if isinstance(value, bool):
-            return value
-    elif hint is int:
-        expected = "an integer"
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        if isinstance(value, float) and value.is_integer():
-            return int(value)
-    elif hint is str:
-        expected = "a string"
-        if isinstance(value, str):
-            return value
-    elif typing.get_origin(hint) is tuple and typing.get_args(hint) == (float, ...):
-        expected = "a list of numbers"
-        if isinstance(value, (list, tuple)) and all(_is_number(v) for v in value):
-            try:
-                return tuple(float(v) for v in value)
-            except OverflowError:
-                expected = "a list of finite numbers"
-    elif typing.get_origin(hint) is tuple and typing.get_args(hint) == (str, ...):
-        expected = "a list of strings"
-        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
-            return tuple(value)
-    elif hint == NumberTable:
-        expected = "a table of numbers, e.g. { name = 0.3 }"
-        if isinstance(value, Mapping) and all(_is_number(v) for v in value.values()):
-            return tuple((str(k), float(v)) for k, v in value.items())
-    elif hint == RangeTable:
-        expected = "a table of [low, high] pairs, e.g. { linear = [1e4, 2e7] }"
-        if isinstance(value, Mapping) and all(
-            isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) for x in v) for v in value.values()
-        ):
-            return tuple((str(k), float(v[0]), float(v[1])) for k, v in value.items())
-    else:  # pragma: no cover - a field type the loader does not know yet
-        raise TypeError(f"{dotted}: unsupported field annotation {hint!r}")
-    raise ProblemError(source, dotted, f"expected {expected}, got {value!r} ({type(value).__name__})", expected)
+    """``value`` converted to ``hint`` (:func:`isolator_opt.config.fields.coerce`), or ProblemError."""
+    converted, expected = coerce(hint, value)
+    if expected is not None:
+        raise ProblemError(source, dotted, f"expected {expected}, got {value!r} ({type(value).__name__})", expected)
+    return converted
 
 
 def _check_entry(source: str, section: str, key: str, raw: Any, kind: str | None = None) -> tuple[str, Any]:
@@ -269,7 +216,8 @@ def _check_entry(source: str, section: str, key: str, raw: Any, kind: str | None
     value = _coerce(source, dotted, field_hints(owner)[field], raw)
     if factor != 1.0:
         value = tuple(v * factor for v in value) if isinstance(value, tuple) else value * factor
-    problem = check_value(_class_fields(owner)[field].metadata["check"], value)
+    meta = _class_fields(owner)[field].metadata
+    problem = check_value(meta["check"], value, meta.get("range"))
     if problem is not None:
         raise ProblemError(source, dotted, f"must be {problem}, got {raw!r}", problem)
     return field, value
@@ -358,20 +306,11 @@ def _build(data: Any, source: str, origins: Mapping[tuple[str, str], str] | None
                 f"is used only with {section}.kind = {users}, not with {section}.kind = {cls.kind!r}; remove it",
                 ", ".join(_keys(section, cls.kind)),
             )
-        built[section] = cls(**given)
-
-    # rules between the fields of a section
-    for section in sections:
-        validate = getattr(built[section], "validate", None)
-        if validate is None:
-            continue
-
-        def fail(field: str, reason: str, allowed: str = "", section: str = section) -> typing.NoReturn:
-            src, dotted = locate(section, field)
-            raise ProblemError(src, dotted, reason, allowed)
-
-        validate(fail)
-    return Problem(**built)
+        # its fields pass again, and then the section's own rules between them (its validate), naming the file
+        with blaming(locate):
+            built[section] = cls(**given)
+    with blaming(locate):
+        return Problem(**built)
 
 
 # --------------------------------------------------------------------------- public API
@@ -722,7 +661,7 @@ def problem_to_toml(problem: Problem) -> str:
             for field in _class_fields(cls).values():
                 if field.name in own or any(f"# {field.name} = " in e[0] for e in entries):
                     continue
-                default = getattr(cls(), field.name)
+                default = field_default(field)
                 unit = field.metadata["unit"]
                 comment = (f"[{unit}] " if unit != "-" else "") + _meaning(section, field)
                 comment += f"; not used with kind = {obj.kind!r}"
@@ -767,7 +706,6 @@ def describe_keys() -> str:
         if _kinds(section) is not None:
             rows.append((f"{section}.kind", "-", _toml_value(_default_kind(section)), _kind_meaning(section)))
         for cls in _classes(section):
-            defaults = cls()
             hints = field_hints(cls)
             for field in _class_fields(cls).values():
                 if any(r[0] == f"{section}.{field.name}" for r in rows):
@@ -776,12 +714,12 @@ def describe_keys() -> str:
                     (
                         f"{section}.{field.name}",
                         field.metadata["unit"],
-                        _toml_value(getattr(defaults, field.name), hints[field.name]),
+                        _toml_value(field_default(field), hints[field.name]),
                         _meaning(section, field),
                     )
                 )
         for alias, (field_name, factor, unit) in UNIT_ALIASES.get(section, {}).items():
-            default = getattr(_owner(section, field_name, None)(), field_name)
+            default = field_default(_class_fields(_owner(section, field_name, None))[field_name])
             if isinstance(default, tuple):
                 shown = "[" + ", ".join(f"{v / factor:.10g}" for v in default) + "]"
             else:

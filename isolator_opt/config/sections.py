@@ -15,10 +15,11 @@ negative acceleration is an upward (decelerating) acceleration.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..physics.inputs.base import Fail
 from ..physics.laws import ISOLATOR_LAWS, law_names
-from .fields import NumberTable, RangeTable, check_value, spec
+from .fields import NumberTable, RangeTable, Section, check_value, spec
 from .units import GRAVITY
 
 MODEL_VARIANTS = ("derived", "paper")
@@ -35,24 +36,38 @@ OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
 
 
 @dataclass(frozen=True)
-class Equipment:
+class Equipment(Section):
     """The lifted equipment: a rigid body hanging from suspension point A."""
 
-    mass: float = spec("kg", "equipment mass m1", "positive", 360e3)
-    inertia_about_cg: float = spec("kg m2", "moment of inertia I_G about the centre of mass G", "positive", 7.32e6)
-    cg_below_hook: float = spec("m", "R: distance from A down to G", "positive", 25.0)
-    width: float = spec("m", "L: horizontal distance between the isolators at B and C", "positive", 12.0)
-    isolator_depth: float = spec("m", "H: body-frame depth of B and C below A", "positive", 30.0)
-    initial_tilt: float = spec("rad", "theta0: initial rotation about A (positive lowers B)", "finite", 0.011)
+    section: ClassVar[str] = "equipment"
+
+    mass: float = spec("kg", "equipment mass m1", "positive", 360e3, range=(10.0, 1e8))
+    inertia_about_cg: float = spec(
+        "kg m2", "moment of inertia I_G about the centre of mass G", "positive", 7.32e6, range=(None, 1e13)
+    )
+    cg_below_hook: float = spec("m", "R: distance from A down to G", "positive", 25.0, range=(0.01, 1000.0))
+    width: float = spec(
+        "m", "L: horizontal distance between the isolators at B and C", "positive", 12.0, range=(0.01, 1000.0)
+    )
+    isolator_depth: float = spec("m", "H: body-frame depth of B and C below A", "positive", 30.0, range=(0.01, 1000.0))
+    initial_tilt: float = spec(
+        "rad", "theta0: initial rotation about A (positive lowers B)", "finite", 0.011, range=(-0.2, 0.2)
+    )
 
 
 @dataclass(frozen=True)
-class Isolator:
+class Isolator(Section):
     """The two identical hydraulic isolators at B and C, each with a plunger."""
 
-    stiffness: float = spec("N/m", "K: spring stiffness of one isolator", "nonnegative", 2e6)
+    section: ClassVar[str] = "isolator"
+
+    stiffness: float = spec("N/m", "K: spring stiffness of one isolator", "nonnegative", 2e6, range=(None, 1e11))
     damping: float = spec(
-        "the law's (N s/m linear, N s2/m2 quadratic)", "C: damping coefficient of one isolator", "nonnegative", 5e6
+        "the law's (N s/m linear, N s2/m2 quadratic)",
+        "C: damping coefficient of one isolator",
+        "nonnegative",
+        5e6,
+        range=(None, 1e11),
     )
     damping_law: str = spec("-", "damping law of the hydraulic damper", law_names, "quadratic")
     law_parameters: NumberTable = spec(
@@ -62,15 +77,21 @@ class Isolator:
         (),
     )
     one_way_damper: bool = spec("-", "damper acts in compression only (default: two-way)", None, False)
-    stroke: float = spec("m", "S: usable stroke of the isolator", "positive", 1.0)
-    plunger_mass_b: float = spec("kg", "m2: mass of the plunger at B", "positive", 10e3)
-    plunger_mass_c: float = spec("kg", "m3: mass of the plunger at C", "positive", 10e3)
-    endstop_stiffness: float = spec("N/m", "stiffness of the stroke-end bumper", "positive", 1e8)
-    endstop_damping: float = spec("N s/m", "damping of the stroke-end bumper", "nonnegative", 2e6)
+    stroke: float = spec("m", "S: usable stroke of the isolator", "positive", 1.0, range=(0.001, 20.0))
+    plunger_mass_b: float = spec("kg", "m2: mass of the plunger at B", "positive", 10e3, range=(0.1, 1e7))
+    plunger_mass_c: float = spec("kg", "m3: mass of the plunger at C", "positive", 10e3, range=(0.1, 1e7))
+    endstop_stiffness: float = spec("N/m", "stiffness of the stroke-end bumper", "positive", 1e8, range=(1e3, 1e12))
+    endstop_damping: float = spec("N s/m", "damping of the stroke-end bumper", "nonnegative", 2e6, range=(None, 1e11))
     extension_stop_stiffness: float = spec(
-        "N/m", "stiffness of the extension-stop bumper that carries the hanging plunger", "positive", 1e8
+        "N/m",
+        "stiffness of the extension-stop bumper that carries the hanging plunger",
+        "positive",
+        1e8,
+        range=(1e3, 1e12),
     )
-    extension_stop_damping: float = spec("N s/m", "damping of the extension-stop bumper", "nonnegative", 2e6)
+    extension_stop_damping: float = spec(
+        "N s/m", "damping of the extension-stop bumper", "nonnegative", 2e6, range=(None, 1e11)
+    )
 
     def law_parameter_values(self) -> dict[str, float]:
         """The damping law's extra parameters, SI: those given in ``law_parameters``, else the law's defaults."""
@@ -93,28 +114,36 @@ class Isolator:
 
 
 @dataclass(frozen=True)
-class Rope:
+class Rope(Section):
     """Hoisting rope: tension only, stiffness n E A / l(t)."""
 
-    initial_length: float = spec("m", "l_R0: rope length at t = 0", "positive", 20.0)
-    metallic_area: float = spec("m2", "A_r: metallic area of one fall", "positive", 1.77e-4)
-    youngs_modulus: float = spec("Pa", "E_r: effective modulus on the metallic area", "positive", 100e9)
-    falls: int = spec("-", "n_r: number of falls (parts of line)", "integer>=1", 12)
-    damping: float = spec("N s/m", "C_r: rope damping", "nonnegative", 8.0e4)
+    section: ClassVar[str] = "rope"
+
+    initial_length: float = spec("m", "l_R0: rope length at t = 0", "positive", 20.0, range=(0.1, 1e4))
+    metallic_area: float = spec("m2", "A_r: metallic area of one fall", "positive", 1.77e-4, range=(1e-7, 1.0))
+    youngs_modulus: float = spec(
+        "Pa", "E_r: effective modulus on the metallic area", "positive", 100e9, range=(1e8, 1e12)
+    )
+    falls: int = spec("-", "n_r: number of falls (parts of line)", "integer>=1", 12, range=(1, 1000))
+    damping: float = spec("N s/m", "C_r: rope damping", "nonnegative", 8.0e4, range=(None, 1e10))
     length_dependent_stiffness: bool = spec(
         "-", "stiffness follows the paid-out length l(t) (false: constant at l_R0)", None, True
     )
 
 
 @dataclass(frozen=True)
-class Platform:
+class Platform(Section):
     """The fixed installation platform."""
 
-    initial_clearance: float = spec("m", "H0: gap under the lowest plunger at t = 0", "positive", 1.0)
+    section: ClassVar[str] = "platform"
+
+    initial_clearance: float = spec(
+        "m", "H0: gap under the lowest plunger at t = 0", "positive", 1.0, range=(0.001, 1e4)
+    )
 
 
 @dataclass(frozen=True)
-class Smoothing:
+class Smoothing(Section):
     """Smoothing of the platform contact, the bumpers and the rope slack (all -> 0 in the hard limit).
 
     The platform contact is a smoothed Fischer-Burmeister complementarity
@@ -127,15 +156,31 @@ class Smoothing:
     smoothed one-sided spring-dampers.
     """
 
-    platform_gap: float = spec("m", "platform contact smoothing gap at the plunger weight", "positive", 5e-7)
+    section: ClassVar[str] = "smoothing"
+
+    platform_gap: float = spec(
+        "m", "platform contact smoothing gap at the plunger weight", "positive", 5e-7, range=(1e-15, 0.01)
+    )
     contact_rate_time: float = spec(
-        "s", "rate term tau of the platform gaps (dissipative, inelastic touchdowns)", "nonnegative", 6e-5
+        "s",
+        "rate term tau of the platform gaps (dissipative, inelastic touchdowns)",
+        "nonnegative",
+        6e-5,
+        range=(None, 1.0),
     )
-    rope_slack: float = spec("m", "elongation width of the rope slack smoothing", "positive", 2.5e-5)
+    rope_slack: float = spec(
+        "m", "elongation width of the rope slack smoothing", "positive", 2.5e-5, range=(1e-12, 1.0)
+    )
     endstop_penetration: float = spec(
-        "m", "penetration width of the stroke-end and extension-stop smoothing", "positive", 2.5e-5
+        "m",
+        "penetration width of the stroke-end and extension-stop smoothing",
+        "positive",
+        2.5e-5,
+        range=(1e-12, 1.0),
     )
-    damper_velocity: float = spec("m/s", "velocity width of |v| in quadratic damping", "positive", 2.5e-4)
+    damper_velocity: float = spec(
+        "m/s", "velocity width of |v| in quadratic damping", "positive", 2.5e-4, range=(1e-12, 10.0)
+    )
 
     def scaled(self, factor: float) -> Smoothing:
         """The smoothing one step along the path to the hard limit (``factor`` < 1).
@@ -153,27 +198,40 @@ class Smoothing:
 
 
 @dataclass(frozen=True)
-class Solver:
+class Solver(Section):
     """Integrator settings and the simulated time span."""
 
-    duration: float = spec("s", "simulated time from the start of payout", "positive", 60.0)
-    output_interval: float = spec("s", "spacing of the output grid (time series, plots)", "positive", 5e-3)
+    section: ClassVar[str] = "solver"
+
+    duration: float = spec("s", "simulated time from the start of payout", "positive", 60.0, range=(0.001, 1e5))
+    output_interval: float = spec(
+        "s", "spacing of the output grid (time series, plots)", "positive", 5e-3, range=(1e-6, 1e3)
+    )
     refine_interval: float = spec(
         "s",
         "output spacing inside the refinement windows around touchdowns and peaks (0: no refinement)",
         "nonnegative",
         5e-5,
+        range=(None, 1.0),
     )
-    refine_window: float = spec("s", "length of each refinement window (at least 2 output intervals)", "positive", 0.01)
+    refine_window: float = spec(
+        "s", "length of each refinement window (at least 2 output intervals)", "positive", 0.01, range=(1e-6, 100.0)
+    )
     refine_extremes: int = spec(
-        "-", "refine around this many of the most negative and of the most positive accelerations", "integer>=1", 2
+        "-",
+        "refine around this many of the most negative and of the most positive accelerations",
+        "integer>=1",
+        2,
+        range=(1, 1000),
     )
     refine_contacts: bool = spec(
         "-", "refine after every contact closing too (false: only around the extreme accelerations)", None, True
     )
-    reltol: float = spec("-", "IDAS relative tolerance", "positive", 1e-6)
-    abstol: float = spec("-", "IDAS absolute tolerance (states in m, m/s; forces scaled to O(1))", "positive", 1e-8)
-    max_num_steps: int = spec("-", "IDAS step limit per output interval", "integer>=1", 100000)
+    reltol: float = spec("-", "IDAS relative tolerance", "positive", 1e-6, range=(1e-12, 1e-4))
+    abstol: float = spec(
+        "-", "IDAS absolute tolerance (states in m, m/s; forces scaled to O(1))", "positive", 1e-8, range=(1e-13, 1e-6)
+    )
+    max_num_steps: int = spec("-", "IDAS step limit per output interval", "integer>=1", 100000, range=(1, 10**9))
     retry_tighter: bool = spec(
         "-",
         "after an IDAS failure, resume just before it 10x (then 100x) tighter for 1 s; if that fails,"
@@ -194,7 +252,7 @@ class Solver:
 
 
 @dataclass(frozen=True)
-class Optimize:
+class Optimize(Section):
     """What ``isolator-opt optimize`` designs, within which limits (ignored by ``simulate``).
 
     ``size_isolator`` chooses K and C for each law of ``damping_laws`` and
@@ -209,6 +267,8 @@ class Optimize:
     ``rest_window`` of the run.
     """
 
+    section: ClassVar[str] = "optimize"
+
     kind: str = spec("-", "what to design", OPTIMIZE_KINDS, "size_isolator")
     objective: str = spec(
         "-",
@@ -220,66 +280,110 @@ class Optimize:
     damping_laws: tuple[str, ...] = spec(
         "-", "damping laws to design for (each solved, the best reported)", law_names, ("linear", "quadratic")
     )
-    stiffness_min: float = spec("N/m", "lower bound on the isolator stiffness K", "positive", 2e5)
-    stiffness_max: float = spec("N/m", "upper bound on the isolator stiffness K", "positive", 2e7)
+    stiffness_min: float = spec("N/m", "lower bound on the isolator stiffness K", "positive", 2e5, range=(None, 1e11))
+    stiffness_max: float = spec("N/m", "upper bound on the isolator stiffness K", "positive", 2e7, range=(None, 1e11))
     damping_bounds: RangeTable = spec(
         "the law's",
         "bounds [low, high] on C per damping law, e.g. { linear = [1e4, 2e7] }; a law not listed keeps its own"
         " default bounds (isolator-opt laws)",
         "positive ranges",
         (),
+        range=(None, 1e11),
     )
-    stroke_margin: float = spec("m", "stroke to keep unused: compression <= stroke - margin", "nonnegative", 0.1)
-    accel_limit: float = spec("m/s2", "limit on |a_G| over the whole run (0.5 g)", "positive", 0.5 * GRAVITY)
+    stroke_margin: float = spec(
+        "m", "stroke to keep unused: compression <= stroke - margin", "nonnegative", 0.1, range=(None, 20.0)
+    )
+    accel_limit: float = spec(
+        "m/s2", "limit on |a_G| over the whole run (0.5 g)", "positive", 0.5 * GRAVITY, range=(0.001, 1000.0)
+    )
     rest_speed: float = spec(
-        "m/s", "largest corner speed over the last rest_window of the run that counts as at rest", "positive", 0.01
+        "m/s",
+        "largest corner speed over the last rest_window of the run that counts as at rest",
+        "positive",
+        0.01,
+        range=(1e-6, 10.0),
     )
     rest_window: float = spec(
         "s",
         "the end of the run over which the equipment must be at rest (longer than its slowest rocking period)",
         "positive",
         10.0,
+        range=(0.001, 1e5),
     )
     landing_horizon: float = spec(
-        "s", "both plungers on the platform from this time to the end of the run", "positive", 40.0
+        "s",
+        "both plungers on the platform from this time to the end of the run",
+        "positive",
+        40.0,
+        range=(None, 1e5),
     )
-    payout_node_interval: float = spec("s", "spacing of the payout schedule's velocity nodes", "positive", 4.0)
-    payout_nodes_until: float = spec("s", "last payout node (the velocity is held after it)", "positive", 24.0)
+    payout_node_interval: float = spec(
+        "s", "spacing of the payout schedule's velocity nodes", "positive", 4.0, range=(0.01, 1e5)
+    )
+    payout_nodes_until: float = spec(
+        "s", "last payout node (the velocity is held after it)", "positive", 24.0, range=(None, 1e5)
+    )
     payout_start_from_rest: bool = spec("-", "the winch starts from 0 m/s (false: the first node is free)", None, True)
     heave_feedback: bool = spec("-", "also design the gain k of v = v_sched + k dz_f/dt", None, False)
-    feedback_gain_min: float = spec("-", "lower bound on the heave feedback gain", "finite", -1.0)
-    feedback_gain_max: float = spec("-", "upper bound on the heave feedback gain", "finite", 1.0)
-    winch_speed_min: float = spec("m/s", "slowest release velocity (negative: the winch may haul in)", "finite", 0.0)
-    winch_speed_max: float = spec("m/s", "fastest release velocity", "positive", 0.2)
-    winch_accel_max: float = spec("m/s2", "largest rate of change of the release velocity", "positive", 0.05)
+    feedback_gain_min: float = spec("-", "lower bound on the heave feedback gain", "finite", -1.0, range=(-10.0, 10.0))
+    feedback_gain_max: float = spec("-", "upper bound on the heave feedback gain", "finite", 1.0, range=(-10.0, 10.0))
+    winch_speed_min: float = spec(
+        "m/s", "slowest release velocity (negative: the winch may haul in)", "finite", 0.0, range=(-10.0, 10.0)
+    )
+    winch_speed_max: float = spec("m/s", "fastest release velocity", "positive", 0.2, range=(None, 10.0))
+    winch_accel_max: float = spec(
+        "m/s2", "largest rate of change of the release velocity", "positive", 0.05, range=(1e-6, 100.0)
+    )
     scenario_phases: int = spec(
         "-",
         "wave phases optimised at once (time shifts evenly spaced over the sea's reference period); 1: the given one",
         "integer>=1",
         1,
+        range=(1, 100),
     )
-    verify_phases: int = spec("-", "wave phases of the worst-case sweep that checks every design", "integer>=1", 36)
+    verify_phases: int = spec(
+        "-", "wave phases of the worst-case sweep that checks every design", "integer>=1", 36, range=(1, 1000)
+    )
     sample_interval: float = spec(
-        "s", "spacing of the samples of a_G that the peak is minimised over", "positive", 5e-3
+        "s",
+        "spacing of the samples of a_G that the peak is minimised over",
+        "positive",
+        5e-3,
+        range=(1e-5, 1.0),
     )
     stroke_sample_interval: float = spec(
-        "s", "spacing of the samples of the stroke and winch-speed limits", "positive", 0.02
+        "s",
+        "spacing of the samples of the stroke and winch-speed limits",
+        "positive",
+        0.02,
+        range=(1e-5, 10.0),
     )
     touchdown_lead: float = spec(
-        "s", "size_isolator: the minimised window starts this long before the first touchdown", "nonnegative", 0.05
+        "s",
+        "size_isolator: the minimised window starts this long before the first touchdown",
+        "nonnegative",
+        0.05,
+        range=(None, 100.0),
     )
     smoothing_factors: tuple[float, ...] = spec(
         "-",
         "continuation: smoothing scaled by each factor in turn, warm-started; ends at 1",
         "positive list",
         (4.0, 1.0),
+        range=(0.001, 1000.0),
     )
     reltol: float = spec(
-        "-", "IDAS relative tolerance inside the optimisation (100x below IPOPT's tol)", "positive", 1e-8
+        "-",
+        "IDAS relative tolerance inside the optimisation (100x below IPOPT's tol)",
+        "positive",
+        1e-8,
+        range=(1e-12, 1e-4),
     )
-    abstol: float = spec("-", "IDAS absolute tolerance inside the optimisation", "positive", 1e-10)
-    tol: float = spec("-", "IPOPT tolerance", "positive", 1e-6)
-    max_iterations: int = spec("-", "IPOPT iteration limit per continuation stage", "integer>=1", 200)
+    abstol: float = spec("-", "IDAS absolute tolerance inside the optimisation", "positive", 1e-10, range=(1e-13, 1e-6))
+    tol: float = spec("-", "IPOPT tolerance", "positive", 1e-6, range=(1e-10, 0.01))
+    max_iterations: int = spec(
+        "-", "IPOPT iteration limit per continuation stage", "integer>=1", 200, range=(1, 100000)
+    )
     jit: bool = spec(
         "-",
         "compile the sensitivity DAE with the system C compiler (about 1 s, then each run about 2.4x faster)",
@@ -302,7 +406,9 @@ class Optimize:
 
 
 @dataclass(frozen=True)
-class Model:
+class Model(Section):
     """Which equations of motion to use."""
+
+    section: ClassVar[str] = "model"
 
     variant: str = spec("-", "derived (exact Lagrangian) or paper (Eq. 3, 4, 15 as printed)", MODEL_VARIANTS, "derived")

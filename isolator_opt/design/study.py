@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..config import GRAVITY, Problem
+from ..config.problem import require_problem
 from ..errors import SolverError
 from ..solvers.hybrid import simulate_hybrid
 from ..solvers.results import LandingResult
@@ -265,6 +266,7 @@ def run_design_study(
     SolverError
         If IDAS fails inside an optimisation or on the baseline.
     """
+    require_problem(problem, "optimize()")
     start = time.perf_counter()
     o = problem.optimize
     laws = list(o.damping_laws) if o.kind != "payout_schedule" else [problem.isolator.damping_law]

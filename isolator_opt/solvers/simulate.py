@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Problem
+from ..config.problem import require_problem
 from ..errors import SolverError
 from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
 from .casadi_tools import BufferedFunction, output_grid, thread_buffer
@@ -68,6 +69,9 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     records which (``mode`` "resumed" or "rerun", the first failure's
     status, the tightest reltol used, the resume times).
     """
+    require_problem(problem, "simulate()")
+    if outputs not in ("all", "metrics"):
+        raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
     try:
         return _simulate(problem, outputs)
     except SolverError as first:
@@ -104,8 +108,6 @@ def _simulate(problem: Problem, outputs: str) -> LandingResult:
     x0, z0 = (np.asarray(v).ravel() for v in model.initial_state(p))
     start = time.perf_counter()
     t, x, z, stats, retried = _integrate(problem, structure, x0, z0, p)
-    if outputs not in ("all", "metrics"):
-        raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
     names = OUTPUT_NAMES if outputs == "all" else METRIC_OUTPUTS
     jit = problem.solver.jit
     outputs = evaluate_outputs(structure, t, x, z, p, names, jit)

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Problem
+from ..config.problem import require_problem
 from ..errors import SolverError
 from ..physics.inputs import SinusoidSea
 from ..solvers.casadi_tools import captured_c_stderr
@@ -185,7 +186,7 @@ def run_sweep(
     list of LandingOutcome
         One per problem, in the order of ``problems``.
     """
-    problems = list(problems)
+    problems = [require_problem(p, "run_sweep()") for p in problems]
     if chunk_size < 1:
         raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
     chunks = [problems[i : i + chunk_size] for i in range(0, len(problems), chunk_size)]

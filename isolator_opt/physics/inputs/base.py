@@ -28,6 +28,8 @@ from typing import Any, ClassVar, NoReturn, Protocol
 import casadi as ca
 import numpy as np
 
+from ...config.fields import Section
+
 Fail = Callable[[str, str, str], NoReturn]
 """``fail(field, reason, allowed)``: reject a section's value (raises a ProblemError naming the key)."""
 
@@ -72,14 +74,16 @@ def _heave_function(structure: HeaveStructure) -> ca.Function:
     return ca.Function("heave", [t, p], [z, dz, ddz], ["t", "p"], ["z", "dz", "ddz"])
 
 
-class HeaveInput:
+class HeaveInput(Section):
     """Base of the ``[sea]`` sections: crane-tip heave ``z_f(t)`` (m, positive down), one subclass per kind.
 
     A subclass is a frozen dataclass with a class attribute ``kind`` and
     implements :meth:`structure`, :meth:`parameter_values` and
-    :meth:`time_shifted`; the rest has defaults here.
+    :meth:`time_shifted`; the rest has defaults here. As every section, it
+    checks its fields when it is built (:class:`isolator_opt.config.fields.Section`).
     """
 
+    section: ClassVar[str] = "sea"
     kind: ClassVar[str]
 
     def structure(self) -> HeaveStructure:
@@ -127,7 +131,7 @@ class HeaveInput:
         return tuple(np.array(v).ravel() for v in values)  # type: ignore[return-value]
 
 
-class PayoutInput:
+class PayoutInput(Section):
     """Base of the ``[payout]`` sections: the winch release velocity ``v(t)`` (m/s), one subclass per kind.
 
     A subclass is a frozen dataclass with a class attribute ``kind`` and a
@@ -135,6 +139,7 @@ class PayoutInput:
     :meth:`parameter_values` and :meth:`nodes`.
     """
 
+    section: ClassVar[str] = "payout"
     kind: ClassVar[str]
     heave_feedback_gain: float
 

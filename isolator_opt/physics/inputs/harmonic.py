@@ -19,6 +19,15 @@ from ...config.fields import spec
 from .base import Fail, HeaveInput
 from .registry import register_sea_kind
 
+MOTION_RANGES: dict[str, tuple[float | None, float | None]] = {
+    "amplitude": (None, 50.0),
+    "frequency": (1e-3, 10.0),
+    "phase": (-1e3, 1e3),
+}
+"""Physical ranges of a crane-tip component: heave amplitudes of metres (50 m is beyond any sea state),
+frequencies around the wave periods of 1-1000 s and a vessel's faster motions (10 Hz), phases within a
+thousand radians (any phase is one modulo 2 pi; a larger one only loses digits)."""
+
 
 @dataclass(frozen=True)
 class HarmonicHeave:
@@ -90,9 +99,9 @@ class SinusoidSea(_HarmonicSea):
     """Crane-tip heave ``amplitude * sin(2 pi frequency t + phase)``: the paper's Eq. (1)."""
 
     kind: ClassVar[str] = "sinusoid"
-    amplitude: float = spec("m", "heave amplitude A", "nonnegative", 0.3)
-    frequency: float = spec("Hz", "heave frequency f", "positive", 0.1)
-    phase: float = spec("rad", "heave phase phi", "finite", 0.0)
+    amplitude: float = spec("m", "heave amplitude A", "nonnegative", 0.3, range=MOTION_RANGES["amplitude"])
+    frequency: float = spec("Hz", "heave frequency f", "positive", 0.1, range=MOTION_RANGES["frequency"])
+    phase: float = spec("rad", "heave phase phi", "finite", 0.0, range=MOTION_RANGES["phase"])
 
     def components(self) -> tuple[tuple[float, float, float], ...]:
         """One component."""
@@ -113,9 +122,13 @@ class HarmonicsSea(_HarmonicSea):
     """Crane-tip heave as a sum of sinusoids (lists of equal length)."""
 
     kind: ClassVar[str] = "harmonics"
-    amplitudes: tuple[float, ...] = spec("m", "component amplitudes", "nonnegative list", ())
-    frequencies: tuple[float, ...] = spec("Hz", "component frequencies", "positive list", ())
-    phases: tuple[float, ...] = spec("rad", "component phases", "finite list", ())
+    amplitudes: tuple[float, ...] = spec(
+        "m", "component amplitudes", "nonnegative list", (), range=MOTION_RANGES["amplitude"]
+    )
+    frequencies: tuple[float, ...] = spec(
+        "Hz", "component frequencies", "positive list", (), range=MOTION_RANGES["frequency"]
+    )
+    phases: tuple[float, ...] = spec("rad", "component phases", "finite list", (), range=MOTION_RANGES["phase"])
 
     def components(self) -> tuple[tuple[float, float, float], ...]:
         """One (amplitude, frequency, phase) per entry of the lists."""

@@ -25,6 +25,10 @@ from .base import Fail, PayoutInput
 from .registry import register_payout_kind
 
 FEEDBACK_DOC = "k in v = v_sched + k dz_f/dt: feedback of the measured crane-tip heave rate (0: open loop)"
+SPEED_RANGE = (None, 10.0)
+"""m/s: a winch's release velocity (10 m/s = 600 m/min is beyond any offshore hoist)."""
+GAIN_RANGE = (-10.0, 10.0)
+"""The heave feedback gain (-1 cancels the heave at the hook)."""
 
 
 @dataclass(frozen=True)
@@ -73,9 +77,13 @@ class ConstantPayout(_PiecewiseLinear):
     """A constant release velocity from t = 0 (the paper), optionally reached by a linear ramp."""
 
     kind: ClassVar[str] = "constant"
-    release_velocity: float = spec("m/s", "constant release velocity v0", "nonnegative", 4.0 * M_PER_MIN)
-    ramp_time: float = spec("s", "duration of the linear start ramp (0: abrupt, as the paper)", "nonnegative", 0.0)
-    heave_feedback_gain: float = spec("-", FEEDBACK_DOC, "finite", 0.0)
+    release_velocity: float = spec(
+        "m/s", "constant release velocity v0", "nonnegative", 4.0 * M_PER_MIN, range=SPEED_RANGE
+    )
+    ramp_time: float = spec(
+        "s", "duration of the linear start ramp (0: abrupt, as the paper)", "nonnegative", 0.0, range=(None, 1e5)
+    )
+    heave_feedback_gain: float = spec("-", FEEDBACK_DOC, "finite", 0.0, range=GAIN_RANGE)
 
     def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """One node, or two with a ramp."""
@@ -94,9 +102,13 @@ class SchedulePayout(_PiecewiseLinear):
     """Release velocity piecewise linear through ``(times[k], velocities[k])``, held after the last node."""
 
     kind: ClassVar[str] = "schedule"
-    times: tuple[float, ...] = spec("s", "schedule node times, from 0, increasing", "increasing list", ())
-    velocities: tuple[float, ...] = spec("m/s", "schedule node release velocities", "nonnegative list", ())
-    heave_feedback_gain: float = spec("-", FEEDBACK_DOC, "finite", 0.0)
+    times: tuple[float, ...] = spec(
+        "s", "schedule node times, from 0, increasing", "increasing list", (), range=(None, 1e5)
+    )
+    velocities: tuple[float, ...] = spec(
+        "m/s", "schedule node release velocities", "nonnegative list", (), range=SPEED_RANGE
+    )
+    heave_feedback_gain: float = spec("-", FEEDBACK_DOC, "finite", 0.0, range=GAIN_RANGE)
 
     def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The schedule's nodes."""

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ...config import GRAVITY, Problem
+from ...config.problem import require_problem
 from ...errors import SolverError
 from ...physics.model import ModelStructure, build_model
 from ..casadi_tools import BufferedFunction, output_grid
@@ -336,6 +337,7 @@ def simulate_hybrid(
     ValueError
         For a negative ``baumgarte_scale`` or a non-positive ``event_tolerance``.
     """
+    require_problem(problem, "simulate_hybrid()")
     if not baumgarte_scale >= 0:
         raise ValueError(f"baumgarte_scale must be >= 0 (1/s), got {baumgarte_scale}")
     if not event_tolerance > 0:
