@@ -1,25 +1,46 @@
 """Command line: ``isolator-opt SUBCOMMAND`` (``isolator-opt --help`` lists them).
 
 The CLI reads problems, calls the computation and prints; it holds no physics.
-Exit codes: 0 success, 2 bad input (problem file, ``--set``), 3 solver failure.
+Before anything is computed, every input (problem file, ``--set``, options)
+and every output target (:data:`OUTPUT_OPTIONS`) is checked. Exit codes:
+0 done; 2 bad input (the message names the file or option, the key and what
+is allowed); 3 the solver failed, a result failed its physical checks, or an
+optimum is not converged or breaks a limit; 4 an output could not be written
+(the message says where the result was kept); 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from .config import GRAVITY, Problem
 from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
+from .files import OutputNotWritten, check_output_dir, check_output_file, json_text, write_text_atomic
 from .physics.laws import law_names
+from .solvers.casadi_tools import JitUnavailable
 from .solvers.results import ISOLATORS, LandingResult
 
 EXIT_BAD_INPUT = 2
 EXIT_SOLVER_FAILED = 3
+EXIT_NOT_WRITTEN = 4
+EXIT_INTERRUPTED = 130
+
+OUTPUT_OPTIONS: dict[str, dict[str, str | None]] = {
+    "simulate": {"json": None, "series": None, "plot": ".png"},
+    "fig5": {"json": None, "plot": ".png"},
+    "bench": {"json": None},
+    "release_velocity": {"json": None},
+    "calibrate": {"json": None},
+    "optimize": {"json": None, "plot": ".png"},
+    "reproduce": {"out": "directory"},
+}
+"""Per command, its output options and the ending each file must have (``"directory"``: a directory)."""
 DEFAULT_PROBLEM = "paper"
 """The shipped paper case (``isolator-opt problems`` lists the shipped problems)."""
 
@@ -121,6 +142,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_json(path: Path | None, data: Any) -> None:
+    """Write ``data`` as JSON to ``path`` (whole; NaN and infinities as null), if given, and say so."""
+    if path is None:
+        return
+    write_text_atomic(path, json_text(data))
+    print(f"wrote {path}")
+
+
 def _cmd_fig5(args: argparse.Namespace) -> int:
     from .paper.reproduce import fig5_cases
 
@@ -153,19 +182,22 @@ def _cmd_fig5(args: argparse.Namespace) -> int:
             f"| {row['stiffness']:.0e} | {row['damping_law']} | {row['paper_peak_accel']:.2f} | "
             f"{m['peak_accel']:.2f} | {m['peak_accel_cause']} | {pl} | {lt} | {ms} | {ev} |"
         )
-    if args.json:
-        Path(args.json).write_text(json.dumps({"params": base.to_dict(), "cases": rows}, indent=2) + "\n")
-        print(f"wrote {args.json}")
+    _write_json(args.json, {"params": base.to_dict(), "cases": rows})
     if args.plot:
         from .plots import plot_landing, save_figure
 
         labels = [f"K {c['stiffness']:.0e}, {c['damping_law']}" for c in cases]
-        stem = Path(args.plot)
-        for tag, pair in (("K2e6", slice(0, 2)), ("K2e5", slice(2, 4))):
-            out = stem.with_name(f"{stem.stem}_{tag}.png")
+        for (tag, pair), out in zip(
+            (("K2e6", slice(0, 2)), ("K2e5", slice(2, 4))), _fig5_plots(args.plot), strict=True
+        ):
             save_figure(plot_landing(results[pair], labels[pair]), out)
             print(f"wrote {out}")
     return 0
+
+
+def _fig5_plots(plot: Path) -> list[Path]:
+    """The two files ``fig5 --plot PATH.png`` writes: ``PATH_K2e6.png`` and ``PATH_K2e5.png``."""
+    return [plot.with_name(f"{plot.stem}_{tag}.png") for tag in ("K2e6", "K2e5")]
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -177,19 +209,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         opt_report = run_optimize_benchmark(problem)
         print(format_optimize_benchmark(opt_report))
-        if args.json:
-            Path(args.json).write_text(json.dumps(opt_report, indent=2) + "\n")
+        _write_json(args.json, opt_report)
         return 0
     if args.sweep:
         sweep_report = run_sweep_benchmark(problem, grid=args.grid, workers=args.workers)
         print(format_sweep_benchmark(sweep_report))
-        if args.json:
-            Path(args.json).write_text(json.dumps(sweep_report, indent=2) + "\n")
+        _write_json(args.json, sweep_report)
         return 0
     report = run_benchmark(problem, repeats=args.repeats, include_jit=not args.no_jit)
     print(format_benchmark(report))
-    if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2, default=str) + "\n")
+    _write_json(args.json, report)
     return 0
 
 
@@ -197,16 +226,36 @@ def _cmd_converge(args: argparse.Namespace) -> int:
     from .studies.convergence import format_study, smoothing_study
 
     problem = _load(args)
-    factors = [float(f) for f in args.factors.split(",")]
-    print(format_study(smoothing_study(problem, factors)))
+    print(format_study(smoothing_study(problem, args.factors)))
     return 0
 
 
-def _positive(text: str) -> float:
-    value = float(text)
-    if not (0 < value < float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return value
+def _number(low: float, high: float, *, integer: bool = False) -> Any:
+    """An argparse type: a number (an integer with ``integer``) in ``[low, high]``."""
+
+    def parse(text: str) -> float | int:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if integer else 'a number'}, got {text!r}"
+            ) from None
+        if not (math.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(
+                f"must be {'an integer' if integer else 'a number'} in [{low:g}, {high:g}], got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+def _factors(text: str) -> list[float]:
+    """``--factors``: comma-separated smoothing factors, each in [1e-3, 1e3]."""
+    parse = _number(1e-3, 1e3)
+    items = [part.strip() for part in text.split(",")]
+    if not all(items):
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, e.g. 2,1,0.5, got {text!r}")
+    return [float(parse(item)) for item in items]
 
 
 def _cmd_release_velocity(args: argparse.Namespace) -> int:
@@ -222,9 +271,7 @@ def _cmd_release_velocity(args: argparse.Namespace) -> int:
         duration=args.duration,
     )
     print(format_release_velocity(report))
-    if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
-        print(f"wrote {args.json}")
+    _write_json(args.json, report)
     return 0
 
 
@@ -240,9 +287,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         for v in variants
     ]
     print(format_calibration(results))
-    if args.json:
-        Path(args.json).write_text(json.dumps([r.to_dict() for r in results], indent=2, allow_nan=False) + "\n")
-        print(f"wrote {args.json}")
+    _write_json(args.json, [r.to_dict() for r in results])
     return 0 if all(r.best.success for r in results) else EXIT_SOLVER_FAILED
 
 
@@ -265,11 +310,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         settings = ReproduceSettings(
             release_grid=args.grid, damping_points=args.damping_points, sea_grid=args.grid, workers=args.workers
         )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out
     bar = _progress(2 * settings.damping_points + 2 * settings.sea_grid**2, "sweeps (landings)")
     report = reproduce(problem, settings, on_progress=bar.update)
     bar.close()
+    out.mkdir(parents=True, exist_ok=True)
     written = write_reproduction(problem, settings, report, out)
     print(cmp.to_markdown(report["rows"]))
     f7 = report["fig7"]
@@ -362,12 +407,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         problem, source=str(args.problem), hybrid=not args.no_hybrid, progress=lambda m: print(m, flush=True)
     )
     print(optimize_summary(study, str(args.problem)))
-    if args.json:
-        import json
-
-        with open(args.json, "w") as fh:
-            json.dump(study.to_json_dict(), fh, indent=2)
-        print(f"wrote {args.json}")
+    _write_json(args.json, study.to_json_dict())
     if args.plot and study.best is not None:
         from .plots import plot_landing, save_figure
 
@@ -451,7 +491,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="smooth DAE on IDAS (default) or the paper's hybrid method (rigid contacts, Baumgarte)",
     )
     p_sim.add_argument(
-        "--baumgarte-scale", type=float, default=1.0, help="hybrid: the paper's e_n read as a gain scale, 1/s"
+        "--baumgarte-scale",
+        type=_number(0.0, 1e4),
+        default=1.0,
+        help="hybrid: the paper's e_n read as a gain scale, 1/s",
     )
     p_sim.add_argument("--json", metavar="PATH", help="write params, metrics and solver info as JSON")
     p_sim.add_argument("--series", metavar="PATH", help="write the time series as CSV")
@@ -466,7 +509,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_bench = sub.add_parser("bench", help="time one landing with IDAS against scipy's solve_ivp")
     problem_args(p_bench, optional=True)
-    p_bench.add_argument("--repeats", type=int, default=7)
+    p_bench.add_argument("--repeats", type=_number(1, 1000, integer=True), default=7)
     p_bench.add_argument("--no-jit", action="store_true", help="skip the JIT-compiled IDAS run")
     p_bench.add_argument("--sweep", action="store_true", help="time a Fig. 7 grid instead, and the parallel speed-up")
     p_bench.add_argument(
@@ -474,33 +517,48 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="time isolator sizing (IPOPT against scipy SLSQP) on the problem; use problems/size_isolator.toml",
     )
-    p_bench.add_argument("--grid", type=int, default=40, help="with --sweep: points per axis")
-    p_bench.add_argument("--workers", type=int, default=None, help="with --sweep: processes (default: all cores)")
+    p_bench.add_argument("--grid", type=_number(2, 200, integer=True), default=40, help="with --sweep: points per axis")
+    p_bench.add_argument(
+        "--workers",
+        type=_number(1, 256, integer=True),
+        default=None,
+        help="with --sweep: processes (default: all cores)",
+    )
     p_bench.add_argument("--json", metavar="PATH")
     p_bench.set_defaults(func=_cmd_bench)
 
     p_conv = sub.add_parser("converge", help="the metrics as all smoothing widths shrink (hard-limit check)")
     problem_args(p_conv, optional=True)
     p_conv.add_argument("--damping", choices=law_names(), help="isolator damping law (isolator-opt laws)")
-    p_conv.add_argument("--factors", default="2,1,0.5,0.25", help="smoothing factors, comma-separated")
+    p_conv.add_argument(
+        "--factors",
+        type=_factors,
+        default=[2.0, 1.0, 0.5, 0.25],
+        help="smoothing factors, comma-separated (1e-3 to 1e3)",
+    )
     p_conv.set_defaults(func=_cmd_converge)
 
     p_rv = sub.add_parser("release-velocity", help="maximum release velocity: Eq. (30) with both betas, and exact")
     problem_args(p_rv, optional=True, positional=False)
-    p_rv.add_argument("--freq", type=_positive, required=True, help="heave frequency, Hz")
-    p_rv.add_argument("--amp", type=float, required=True, help="heave amplitude, m (>= 0)")
-    p_rv.add_argument("--phase", type=float, default=0.0, help="heave phase, rad")
-    p_rv.add_argument("--limit-g", type=_positive, default=0.5, help="acceleration limit, g (default 0.5)")
-    p_rv.add_argument("--duration", type=_positive, default=None, help="window of the exact peaks, s (default 60)")
+    p_rv.add_argument("--freq", type=_number(1e-3, 10.0), required=True, help="heave frequency, Hz (1e-3 to 10)")
+    p_rv.add_argument("--amp", type=_number(0.0, 50.0), required=True, help="heave amplitude, m (0 to 50)")
+    p_rv.add_argument("--phase", type=_number(-1e3, 1e3), default=0.0, help="heave phase, rad")
+    p_rv.add_argument("--limit-g", type=_number(1e-3, 10.0), default=0.5, help="acceleration limit, g (default 0.5)")
+    p_rv.add_argument(
+        "--duration",
+        type=_number(1e-3, 1e4),
+        default=None,
+        help="window of the exact peaks, s (default 60, at most 1e4)",
+    )
     p_rv.add_argument("--json", metavar="PATH")
     p_rv.set_defaults(func=_cmd_release_velocity)
 
     p_cal = sub.add_parser("calibrate", help="fit the rope (falls, modulus, damping) to a maximum release velocity")
     problem_args(p_cal, optional=True, positional=False)
-    p_cal.add_argument("--target", type=_positive, default=9.17, help="m/min (the paper: 9.17)")
-    p_cal.add_argument("--freq", type=_positive, default=0.1, help="Hz")
-    p_cal.add_argument("--amp", type=float, default=0.3, help="m")
-    p_cal.add_argument("--phase", type=float, default=0.0, help="rad")
+    p_cal.add_argument("--target", type=_number(1e-3, 1e4), default=9.17, help="m/min (the paper: 9.17)")
+    p_cal.add_argument("--freq", type=_number(1e-3, 10.0), default=0.1, help="Hz")
+    p_cal.add_argument("--amp", type=_number(0.0, 50.0), default=0.3, help="m")
+    p_cal.add_argument("--phase", type=_number(-1e3, 1e3), default=0.0, help="rad")
     p_cal.add_argument("--variant", choices=("all", "corrected", "printed", "exact", "exact-one-sided"), default="all")
     p_cal.add_argument("--json", metavar="PATH")
     p_cal.set_defaults(func=_cmd_calibrate)
@@ -516,9 +574,18 @@ def build_parser() -> argparse.ArgumentParser:
     problem_args(p_rep, optional=True, positional=False)
     p_rep.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
     p_rep.add_argument("--quick", action="store_true", help="coarse grids: under a minute")
-    p_rep.add_argument("--grid", type=int, default=40, help="points per axis of the Fig. 4 and Fig. 7 maps")
-    p_rep.add_argument("--damping-points", type=int, default=13, help="damping values of Fig. 6")
-    p_rep.add_argument("--workers", type=int, default=None, help="processes for the sweeps (default: all cores)")
+    p_rep.add_argument(
+        "--grid", type=_number(2, 200, integer=True), default=40, help="points per axis of the Fig. 4 and Fig. 7 maps"
+    )
+    p_rep.add_argument(
+        "--damping-points", type=_number(3, 200, integer=True), default=13, help="damping values of Fig. 6 (3 to 200)"
+    )
+    p_rep.add_argument(
+        "--workers",
+        type=_number(1, 256, integer=True),
+        default=None,
+        help="processes for the sweeps (default: all cores)",
+    )
     p_rep.set_defaults(func=_cmd_reproduce)
 
     p_opt = sub.add_parser(
@@ -541,20 +608,50 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check every output option of the command (:data:`OUTPUT_OPTIONS`), replacing each by its checked Path.
+
+    Raises
+    ------
+    ProblemError
+        Naming the option: see :func:`isolator_opt.files.check_output_file`.
+    """
+    for name, ending in OUTPUT_OPTIONS.get(args.func.__name__.removeprefix("_cmd_"), {}).items():
+        option = "--" + name.replace("_", "-")
+        value = getattr(args, name)
+        if ending == "directory":
+            setattr(args, name, check_output_dir(option, value))
+        else:
+            setattr(args, name, check_output_file(option, value, ending))
+    if getattr(args, "func", None) is _cmd_fig5 and args.plot is not None:
+        for derived in _fig5_plots(args.plot):
+            check_output_file("--plot", derived, ".png")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit code."""
-    args = build_parser().parse_args(argv)
+    """Entry point of the console script; returns the exit code (module docstring)."""
     try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # argparse: --help (0), or a bad option (2, its message printed)
+        return int(done.code or 0) if isinstance(done.code, int) or done.code is None else EXIT_BAD_INPUT
+    try:
+        check_outputs(args)
         return args.func(args)
     except ProblemError as err:
         print(f"isolator-opt: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except ValueError as err:  # a bad argument the computation rejected (e.g. a negative amplitude)
+    except (ValueError, JitUnavailable) as err:  # a bad argument the computation rejected, or no place to compile
         print(f"isolator-opt: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SolverError as err:
         print(f"isolator-opt: solver failed ({err.status}): {err}", file=sys.stderr)
         return EXIT_SOLVER_FAILED
+    except OutputNotWritten as err:
+        print(f"isolator-opt: {err}", file=sys.stderr)
+        return EXIT_NOT_WRITTEN
+    except KeyboardInterrupt:
+        print("isolator-opt: interrupted; no output of this run is complete unless it says wrote", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .config import GRAVITY  # noqa: E402
+from .files import write_atomic  # noqa: E402
 from .solvers.results import ISOLATORS, LandingResult  # noqa: E402
 
 
@@ -77,10 +78,12 @@ def plot_landing(results: LandingResult | Sequence[LandingResult], labels: Seque
     return fig
 
 
-def save_figure(fig: Figure, path: str | Path, format: str | None = None) -> None:
-    """Save ``fig`` (150 dpi; PNG unless ``path`` or ``format`` says otherwise) and close it."""
-    fig.savefig(path, dpi=150, format=format)
-    plt.close(fig)
+def save_figure(fig: Figure, path: str | Path) -> None:
+    """Save ``fig`` as PNG (150 dpi, whole: a temporary name, then renamed) and close it."""
+    try:
+        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
+    finally:
+        plt.close(fig)
 
 
 def plot_damping_sweep(sweep) -> Figure:

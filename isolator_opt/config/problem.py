@@ -34,9 +34,7 @@ def require_problem(value: Any, what: str) -> Problem:
     if isinstance(value, Problem):
         return value
     shown = f"{type(value).__name__} {value!r}" if isinstance(value, (str, os.PathLike)) else type(value).__name__
-    raise TypeError(
-        f"{what} takes a Problem (isolator_opt.load_problem(path or shipped name) makes one), got {shown}"
-    )
+    raise TypeError(f"{what} takes a Problem (isolator_opt.load_problem(path or shipped name) makes one), got {shown}")
 
 
 @dataclass(frozen=True)

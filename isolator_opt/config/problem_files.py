@@ -456,6 +456,19 @@ def load_problem(path: str | os.PathLike[str], overrides: Sequence[str] = ()) ->
     switched to another kind from the command line. Entries set by ``--set``
     are never dropped: an override the final kind does not use is an error.
     """
+    if isinstance(overrides, (str, bytes)):
+        raise ProblemError(
+            OVERRIDE_SOURCE,
+            "",
+            f"expected a list of 'section.key=value' strings, got one string {overrides!r}",
+            "a list such as ['isolator.stiffness=2e5']",
+        )
+    if not all(isinstance(o, str) for o in overrides):
+        raise ProblemError(OVERRIDE_SOURCE, "", "every override must be a string 'section.key=value'", "strings")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ProblemError(
+            str(path), "", f"expected a file path or a shipped problem's name, got {type(path).__name__}"
+        )
     source = resolve_problem(path)
     merged, origins = _read_with_base(source, ())
     parsed = [parse_override(text) for text in overrides]
@@ -478,10 +491,22 @@ EXTENDS_KEY = "extends"
 """Top-level key of a problem file naming a base problem file (relative to it) whose values it changes."""
 
 
+UTF8_BOM = b"\xef\xbb\xbf"
+
+
 def _read_toml(source: str) -> dict[str, Any]:
+    """The TOML of ``source``: UTF-8 text (a leading byte-order mark, as some editors write, is allowed)."""
     try:
         with open(source, "rb") as fh:
-            return tomllib.load(fh)
+            raw = fh.read()
+        text = raw.removeprefix(UTF8_BOM).decode("utf-8")
+        return tomllib.loads(text)
+    except UnicodeDecodeError as exc:
+        offset = exc.start + (len(UTF8_BOM) if raw.startswith(UTF8_BOM) else 0)
+        line = raw[:offset].count(b"\n") + 1
+        raise ProblemError(
+            source, "", f"is not UTF-8 text (byte {offset}, line {line}: {raw[offset : offset + 1]!r})", "UTF-8 text"
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
         raise ProblemError(source, "", f"invalid TOML: {exc}") from exc
     except OSError as exc:
@@ -501,9 +526,12 @@ def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any]
     data = _read_toml(source)
     base_name = data.pop(EXTENDS_KEY, None)
     merged: dict[str, Any] = {name: dict(t) if isinstance(t, Mapping) else t for name, t in data.items()}
+    for name, table in merged.items():
+        if isinstance(table, Mapping) and str(name) in _section_names():
+            _refuse_two_spellings(source, str(name), table)
     if base_name is None:
         return merged, {}
-    if not isinstance(base_name, str):
+    if not isinstance(base_name, str) or not base_name.strip():
         raise ProblemError(
             source, EXTENDS_KEY, f"expected a file name, got {base_name!r}", "a path relative to this file"
         )
@@ -511,6 +539,14 @@ def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any]
     if os.path.abspath(base_path) in chain + (os.path.abspath(source),):
         raise ProblemError(
             source, EXTENDS_KEY, f"{base_name!r} extends itself (a cycle)", "a file that does not lead back here"
+        )
+    if not os.path.isfile(base_path):
+        what = "is not a file" if os.path.exists(base_path) else "does not exist"
+        raise ProblemError(
+            source,
+            EXTENDS_KEY,
+            f"names {base_name!r}, which {what} (looked for {os.path.abspath(base_path)})",
+            "a problem file, relative to this one",
         )
     base, origins = _read_with_base(base_path, chain + (os.path.abspath(source),))
     for key in {(sec, k) for sec, t in base.items() if isinstance(t, Mapping) for k in t}:
@@ -526,6 +562,24 @@ def _read_with_base(source: str, chain: tuple[str, ...]) -> tuple[dict[str, Any]
             _set_entry(target, section, str(key), value, origins)
             origins.pop((section, str(key)), None)
     return base, origins
+
+
+def _refuse_two_spellings(source: str, section: str, table: Mapping[str, Any]) -> None:
+    """The same field given twice in one table (its SI key and its unit alias) is an error, as in any file."""
+    seen: dict[str, str] = {}
+    for key in table:
+        found = _field_of(section, str(key))
+        if found is None:
+            continue
+        if found[0] in seen:
+            first = seen[found[0]]
+            raise ProblemError(
+                source,
+                f"{section}.{key}",
+                f"sets {section}.{found[0]} already given as {section}.{first}; give only one of them",
+                f"{first} or {key}, not both",
+            )
+        seen[found[0]] = str(key)
 
 
 def _set_entry(table: dict[str, Any], section: str, key: str, value: Any, origins: dict[tuple[str, str], str]) -> None:

@@ -33,6 +33,8 @@ def _objective_names() -> tuple[str, ...]:
 
 
 OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
+MAX_PAYOUT_NODES = 200
+"""Payout nodes a design may have (each a design variable and a sensitivity column)."""
 
 
 @dataclass(frozen=True)
@@ -399,10 +401,28 @@ class Optimize(Section):
         return ISOLATOR_LAWS[law].damping_bounds
 
     def validate(self, fail: Fail) -> None:
-        """``damping_bounds`` names registered laws."""
+        """Bounds in order, ``damping_bounds`` naming laws, a continuation that ends at 1, a bounded schedule."""
         for name, _, _ in self.damping_bounds:
             if name not in ISOLATOR_LAWS:
                 fail("damping_bounds", f"has {name!r}, not a damping law", ", ".join(law_names()))
+        for lo, hi in (
+            ("stiffness_min", "stiffness_max"),
+            ("feedback_gain_min", "feedback_gain_max"),
+            ("winch_speed_min", "winch_speed_max"),
+        ):
+            if getattr(self, lo) > getattr(self, hi):
+                fail(lo, f"is above optimize.{hi}", f"<= optimize.{hi}")
+        if not self.smoothing_factors or self.smoothing_factors[-1] != 1.0:
+            fail(
+                "smoothing_factors", "must end at 1 (the problem's own smoothing)", "a non-empty list, e.g. [4.0, 1.0]"
+            )
+        nodes = self.payout_nodes_until / self.payout_node_interval + 1
+        if nodes > MAX_PAYOUT_NODES:
+            fail(
+                "payout_node_interval",
+                f"makes {nodes:.3g} payout nodes up to optimize.payout_nodes_until; at most {MAX_PAYOUT_NODES}",
+                f"an interval >= payout_nodes_until / {MAX_PAYOUT_NODES - 1}",
+            )
 
 
 @dataclass(frozen=True)

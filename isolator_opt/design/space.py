@@ -122,21 +122,10 @@ class DesignSpace:
 
 
 def _check_bounds(source: str, problem: Problem) -> None:
+    """The rules between ``[optimize]`` and the other sections (those within it: :meth:`Optimize.validate`)."""
     o = problem.optimize
-    pairs = [
-        ("stiffness_min", "stiffness_max"),
-        ("feedback_gain_min", "feedback_gain_max"),
-        ("winch_speed_min", "winch_speed_max"),
-    ]
-    for lo, hi in pairs:
-        if getattr(o, lo) > getattr(o, hi):
-            raise ProblemError(source, f"optimize.{lo}", f"is above optimize.{hi}", f"<= optimize.{hi}")
     if problem.isolator.stroke <= o.stroke_margin:
         raise ProblemError(source, "optimize.stroke_margin", "leaves no stroke to use", "< isolator.stroke")
-    if o.smoothing_factors and o.smoothing_factors[-1] != 1.0:
-        raise ProblemError(
-            source, "optimize.smoothing_factors", "must end at 1 (the problem's own smoothing)", "e.g. [4.0, 1.0]"
-        )
     if o.kind != "size_isolator":
         if o.payout_nodes_until < o.payout_node_interval:
             raise ProblemError(

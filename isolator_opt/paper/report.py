@@ -1,16 +1,15 @@
 """A reproduction written out: the figures (PNG), ``comparison.md`` / ``.csv`` and ``reproduce.json``.
 
 Reads the report of :func:`isolator_opt.paper.reproduce.reproduce`; computes
-nothing. Every file is written to a temporary name in the output directory
-and renamed when complete, so that a file there is never half written.
+nothing. Every file is written whole (:func:`isolator_opt.files.write_atomic`),
+and ``MANIFEST.json``, written last, lists the set with each file's SHA-256:
+a directory without it, or whose files do not match it, is an interrupted or
+mixed set (:func:`isolator_opt.files.manifest_complete`).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Problem
+from ..files import MANIFEST, remove_manifest, write_manifest, write_text_atomic
 from . import comparison as cmp
 from .reproduce import ReproduceSettings
 
@@ -35,7 +35,7 @@ FILES = (
     "comparison.csv",
     "reproduce.json",
 )
-"""What :func:`write_reproduction` writes, in order."""
+"""What :func:`write_reproduction` writes, in order (then the manifest)."""
 
 
 def reproduction_data(problem: Problem, settings: ReproduceSettings, report: dict[str, Any]) -> dict[str, Any]:
@@ -70,18 +70,6 @@ def reproduction_data(problem: Problem, settings: ReproduceSettings, report: dic
     }
 
 
-def _atomic(path: Path, write: Callable[[str], None]) -> None:
-    """``write(temporary name)``, then rename it to ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_reproduction(problem: Problem, settings: ReproduceSettings, report: dict[str, Any], out: Path) -> list[str]:
     """Write every file of :data:`FILES` into ``out`` (which must exist); returns their names."""
     from ..plots import plot_damping_sweep, plot_landing, plot_release_velocity_map, plot_sea_state_sweep, save_figure
@@ -109,10 +97,11 @@ def write_reproduction(problem: Problem, settings: ReproduceSettings, report: di
         "comparison.csv": cmp.to_csv(rows),
         "reproduce.json": json.dumps(reproduction_data(problem, settings, report), indent=1, default=float) + "\n",
     }
+    remove_manifest(out)  # from here until the manifest is written again, the directory holds no complete set
     for name in FILES:
         if name in figures:
-            fig = figures[name]()
-            _atomic(out / name, lambda tmp, fig=fig: save_figure(fig, tmp, format="png"))
+            save_figure(figures[name](), out / name)
         else:
-            _atomic(out / name, lambda tmp, text=texts[name]: Path(tmp).write_text(text))
-    return list(FILES)
+            write_text_atomic(out / name, texts[name])
+    write_manifest(out, FILES, {"made_by": "isolator-opt reproduce", "settings": asdict(settings)})
+    return [*FILES, MANIFEST]

@@ -41,6 +41,15 @@ class ReproduceSettings:
     """also run the four Fig. 5 cases with the hybrid (paper's) method"""
     workers: int | None = None
 
+    def __post_init__(self) -> None:
+        # a map needs two points per axis (its halves are compared), Fig. 6 three (falls, then rises)
+        for name, low in (("release_grid", 2), ("damping_points", 3), ("sea_grid", 2)):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and low <= value <= 200):
+                raise ValueError(f"reproduce: {name} must be an integer from {low} to 200, got {value!r}")
+        if self.workers is not None and not (isinstance(self.workers, int) and 1 <= self.workers <= 256):
+            raise ValueError(f"reproduce: workers must be an integer from 1 to 256, got {self.workers!r}")
+
     @classmethod
     def quick(cls, workers: int | None = None) -> ReproduceSettings:
         """Coarse grids for a check in under a minute."""

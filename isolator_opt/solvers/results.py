@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..config import GRAVITY, Problem
+from ..files import write_atomic, write_text_atomic
 
 CONTACT_FRACTION = 0.5
 REST_SPEED = 1e-3
@@ -141,11 +142,11 @@ class LandingResult:
         return {"params": self.problem.to_dict(), "metrics": self.metrics.to_dict(), "solver": self.solver}
 
     def write_json(self, path: str | Path) -> None:
-        """Write :meth:`to_json_dict` to ``path``."""
-        Path(path).write_text(json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n")
+        """Write :meth:`to_json_dict` to ``path`` (whole: a temporary name, then renamed)."""
+        write_text_atomic(path, json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n")
 
     def write_series_csv(self, path: str | Path) -> None:
-        """Write the main time series (SI) as CSV, one row per output time."""
+        """Write the main time series (SI) as CSV, one row per output time (whole, as :meth:`write_json`)."""
         o = self.outputs
         columns = {
             "t": self.t,
@@ -161,7 +162,9 @@ class LandingResult:
             columns[f"platform_force_{name}"] = o["platform_force"][i]
             columns[f"endstop_force_{name}"] = o["endstop_force"][i]
         data = np.column_stack(list(columns.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.9g")
+        write_atomic(
+            path, lambda tmp: np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.9g")
+        )
 
 
 def _crossing_time(t: np.ndarray, y: np.ndarray, k: int) -> float:
