@@ -23,6 +23,7 @@ from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
 from .files import OutputNotWritten, check_output_dir, check_output_file, json_text, write_text_atomic
 from .physics.laws import law_names
+from .solvers.budget import check_hybrid_run, check_run
 from .solvers.casadi_tools import JitUnavailable
 from .solvers.results import ISOLATORS, LandingResult
 
@@ -114,7 +115,11 @@ def _load(args: argparse.Namespace) -> Problem:
     overrides = list(args.set or [])
     if getattr(args, "damping", None):
         overrides.append(f"isolator.damping_law={args.damping}")
-    return load_problem(args.problem, overrides)
+    problem = load_problem(args.problem, overrides)
+    check_run(problem, "all", str(args.problem))  # too large a landing is refused before anything is built
+    if getattr(args, "method", None) == "hybrid":
+        check_hybrid_run(problem, str(args.problem))
+    return problem
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:

@@ -28,6 +28,7 @@ import numpy as np
 from ..config import GRAVITY, Problem
 from ..config.problem import require_problem
 from ..errors import SolverError
+from ..solvers.budget import check_run, check_sensitivity_run
 from ..solvers.hybrid import simulate_hybrid
 from ..solvers.results import LandingResult
 from ..solvers.simulate import simulate
@@ -271,7 +272,9 @@ def run_design_study(
     o = problem.optimize
     laws = list(o.damping_laws) if o.kind != "payout_schedule" else [problem.isolator.damping_law]
     for law in laws:
-        design_space(problem, law, source)  # every setting checked before the first solve
+        space = design_space(problem, law, source)  # every setting checked before the first solve
+        check_sensitivity_run(problem, space.size, source)
+    check_run(tight(problem), "all", source)
     note = progress or (lambda _msg: None)
     shifts = scenario_shifts(problem, o.scenario_phases)
     outcomes = []

@@ -66,8 +66,12 @@ METRIC_OUTPUTS = (
     "endstop_force",
     "rope_tension",
     "rope_elongation",
+    "gap",
+    "kinetic_energy",
+    "potential_energy",
+    "supply_power",
 )
-"""The outputs that the metrics and the refinement need (``simulate(..., outputs="metrics")``)."""
+"""The outputs that the metrics, the refinement and the physical checks need (``simulate(..., outputs="metrics")``)."""
 
 
 @functools.lru_cache(maxsize=32)

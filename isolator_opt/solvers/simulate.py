@@ -20,6 +20,7 @@ from ..config import Problem
 from ..config.problem import require_problem
 from ..errors import SolverError
 from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
+from .budget import check_run
 from .casadi_tools import BufferedFunction, output_grid, thread_buffer
 from .integration import (
     METRIC_OUTPUTS,
@@ -31,6 +32,7 @@ from .integration import (
 )
 from .refinement import refine
 from .results import LandingResult, compute_metrics
+from .sanity import physical_checks, require_physical
 
 __all__ = ["METRIC_OUTPUTS", "simulate"]
 
@@ -58,6 +60,9 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     SolverError
         If IDAS fails (after the retries that ``solver.retry_tighter`` asks
         for); ``status`` holds the IDAS flag.
+    ProblemError
+        If the run would hold more than :data:`~isolator_opt.solvers.budget.MEMORY_LIMIT_BYTES`
+        (checked before anything is built, :func:`~isolator_opt.solvers.budget.check_run`).
 
     Notes
     -----
@@ -72,6 +77,7 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     require_problem(problem, "simulate()")
     if outputs not in ("all", "metrics"):
         raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
+    check_run(problem, outputs)
     try:
         return _simulate(problem, outputs)
     except SolverError as first:
@@ -141,6 +147,9 @@ def _simulate(problem: Problem, outputs: str) -> LandingResult:
     states = {name: x[:, i].copy() for i, name in enumerate(STATE_NAMES)}
     states.update({name: z[:, i].copy() for i, name in enumerate(ALGEBRAIC_NAMES)})
     metrics = compute_metrics(problem, t, outputs)
+    checks = physical_checks(problem, t, outputs)
+    solver_info["physical_checks"] = [c.to_dict() for c in checks]
+    require_physical(checks, f"IDAS at reltol {problem.solver.reltol:g}")  # a retry may still pass them
     return LandingResult(problem=problem, t=t, states=states, outputs=outputs, metrics=metrics, solver=solver_info)
 
 

@@ -39,6 +39,7 @@ from ..config import Problem
 from ..config.problem import require_problem
 from ..errors import SolverError
 from ..physics.inputs import SinusoidSea
+from ..solvers.budget import check_run
 from ..solvers.casadi_tools import captured_c_stderr
 from ..solvers.results import LandingMetrics
 from ..solvers.simulate import simulate
@@ -187,6 +188,8 @@ def run_sweep(
         One per problem, in the order of ``problems``.
     """
     problems = [require_problem(p, "run_sweep()") for p in problems]
+    for solver in {p.solver for p in problems}:  # a landing too large is refused before any runs
+        check_run(next(p for p in problems if p.solver == solver), "metrics")
     if chunk_size < 1:
         raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
     chunks = [problems[i : i + chunk_size] for i in range(0, len(problems), chunk_size)]

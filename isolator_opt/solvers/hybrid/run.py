@@ -14,8 +14,10 @@ from ...config import GRAVITY, Problem
 from ...config.problem import require_problem
 from ...errors import SolverError
 from ...physics.model import ModelStructure, build_model
+from ..budget import check_hybrid_run
 from ..casadi_tools import BufferedFunction, output_grid
 from ..results import ISOLATORS, LandingResult, compute_metrics
+from ..sanity import physical_checks, require_physical
 from .equations import (
     CLOSE_KINDS,
     CONSTRAINT_NAMES,
@@ -338,6 +340,7 @@ def simulate_hybrid(
         For a negative ``baumgarte_scale`` or a non-positive ``event_tolerance``.
     """
     require_problem(problem, "simulate_hybrid()")
+    check_hybrid_run(problem)
     if not baumgarte_scale >= 0:
         raise ValueError(f"baumgarte_scale must be >= 0 (1/s), got {baumgarte_scale}")
     if not event_tolerance > 0:
@@ -398,6 +401,9 @@ def simulate_hybrid(
         "integration_wall_time_s": wall_integration,
         "wall_time_s": time.perf_counter() - clock,
     }
+    checks = physical_checks(problem, t, outputs, rigid_stops=True)
+    solver_info["physical_checks"] = [c.to_dict() for c in checks]
+    require_physical(checks, "the hybrid method")
     return LandingResult(problem=problem, t=t, states=states, outputs=outputs, metrics=metrics, solver=solver_info)
 
 
