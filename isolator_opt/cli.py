@@ -22,6 +22,7 @@ from .config import GRAVITY, Problem
 from .config.problem_files import describe_keys, load_problem
 from .errors import ProblemError, SolverError
 from .files import OutputNotWritten, check_output_dir, check_output_file, json_text, write_text_atomic
+from .interrupts import watching
 from .physics.laws import law_names
 from .solvers.budget import check_hybrid_run, check_run
 from .solvers.casadi_tools import JitUnavailable
@@ -640,8 +641,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as done:  # argparse: --help (0), or a bad option (2, its message printed)
         return int(done.code or 0) if isinstance(done.code, int) or done.code is None else EXIT_BAD_INPUT
     try:
-        check_outputs(args)
-        return args.func(args)
+        with watching():
+            check_outputs(args)
+            return args.func(args)
     except ProblemError as err:
         print(f"isolator-opt: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -136,6 +136,8 @@ class LandingEvaluator:
         self.runs = 0
         self.run_time = 0.0
         self.failures = 0
+        self.interrupted = False
+        """set when a Ctrl-C arrived inside an IPOPT callback (see :mod:`isolator_opt.design.optimizer`)"""
 
     # ----------------------------------------------------------------- runs
     def _run(self, scenario: _Scenario, w: np.ndarray) -> SensitivityRun:

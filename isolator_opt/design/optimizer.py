@@ -51,6 +51,7 @@ design so far, accepted only if it is better. Nothing here prints or plots.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,6 +61,7 @@ import numpy as np
 
 from ..config import Problem
 from ..errors import SolverError
+from ..interrupts import raise_if_interrupted
 from .evaluator import (
     Block,
     LandingEvaluator,
@@ -75,6 +77,69 @@ from .space import DesignSpace, scenario_shifts, with_smoothing
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as converged."""
+
+
+def _is_interrupt(err: BaseException | None) -> bool:
+    """Whether ``err`` is a Ctrl-C, itself or as the cause of what casadi made of it inside a callback."""
+    while err is not None:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+class _interrupt_ends_the_solve(contextlib.AbstractContextManager):
+    """Inside an IPOPT callback: a Ctrl-C marks the evaluator interrupted (casadi would swallow it).
+
+    IPOPT treats an exception in a callback as an evaluation error and goes on,
+    so the interrupt is kept on the evaluator instead: every later evaluation
+    returns NaN at once, IPOPT stops within a few steps, and :func:`_solve_rows`
+    raises KeyboardInterrupt after it returns.
+    """
+
+    def __init__(self, evaluator: LandingEvaluator) -> None:
+        self.evaluator = evaluator
+
+    def __exit__(self, kind: Any, err: BaseException | None, tb: Any) -> bool:
+        if err is not None and _is_interrupt(err):
+            self.evaluator.interrupted = True
+            return True
+        return False
+
+
+class _StopWhenInterrupted(ca.Callback):
+    """IPOPT's iteration callback: stop the solve (User_Requested_Stop) once the evaluator was interrupted."""
+
+    def __init__(self, evaluator: LandingEvaluator, nx: int, ng: int) -> None:
+        ca.Callback.__init__(self)
+        self.evaluator = evaluator
+        self.nx, self.ng = nx, ng
+        self.construct("stop_when_interrupted", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list[Any]) -> list[Any]:
+        return [1 if self.evaluator.interrupted else 0]
 
 
 class _Constraints(ca.Callback):
@@ -102,8 +167,11 @@ class _Constraints(ca.Callback):
         return ca.Sparsity.dense(self.n_y, 1)
 
     def eval(self, arg: list[Any]) -> list[Any]:
-        y, _ = self.evaluator.evaluate(np.array(arg[0]).ravel())
-        return [ca.DM(y[self.rows])]
+        with _interrupt_ends_the_solve(self.evaluator):
+            if not self.evaluator.interrupted:
+                y, _ = self.evaluator.evaluate(np.array(arg[0]).ravel())
+                return [ca.DM(y[self.rows])]
+        return [ca.DM.nan(self.n_y, 1)]
 
     def has_jacobian(self) -> bool:
         return True
@@ -137,8 +205,11 @@ class _ConstraintJacobian(ca.Callback):
         return ca.Sparsity.dense(self.n_y, self.n_w)
 
     def eval(self, arg: list[Any]) -> list[Any]:
-        _, jac = self.evaluator.evaluate(np.array(arg[0]).ravel())
-        return [ca.DM(jac[self.rows])]
+        with _interrupt_ends_the_solve(self.evaluator):
+            if not self.evaluator.interrupted:
+                _, jac = self.evaluator.evaluate(np.array(arg[0]).ravel())
+                return [ca.DM(jac[self.rows])]
+        return [ca.DM.nan(self.n_y, self.n_w)]
 
 
 @dataclass
@@ -585,6 +656,11 @@ def _solve_rows(
         # a hard solve that has not converged by then has drifted (measured: the
         # converging ones took 12-30 iterations); the elastic repeat takes over
         opts["ipopt"]["max_iter"] = min(HARD_SOLVE_ITERATIONS, o.max_iterations)
+    stop = _StopWhenInterrupted(evaluator, nlp["x"].numel(), nlp["g"].numel())
+    opts["iteration_callback"] = stop
+    # a trial point IDAS cannot integrate returns NaN on purpose (an evaluation error for IPOPT):
+    # counted in the history (failed_simulations), not printed by casadi for every evaluation
+    opts["show_eval_warnings"] = False
     solver = ca.nlpsol("design", "ipopt", nlp, opts)
     peak0 = evaluator.peak(w)
     sigma_max = evaluator.objective.upper_bound(problem)
@@ -600,7 +676,13 @@ def _solve_rows(
             ubg=np.array(ubg),
         )
     except RuntimeError as err:  # a Callback's SolverError surfaces through casadi as RuntimeError
+        if evaluator.interrupted or _is_interrupt(err):
+            raise KeyboardInterrupt from err
+        raise_if_interrupted()
         raise SolverError(f"the optimisation's simulation failed: {err}", "IDAS_FAILED") from err
+    if evaluator.interrupted:
+        raise KeyboardInterrupt
+    raise_if_interrupted()
     x = np.array(sol["x"]).ravel()
     n_w = space.size
     left = float(np.max(x[n_w + 1 :])) if n_s else 0.0

@@ -28,6 +28,7 @@ import numpy as np
 from ..config import GRAVITY, Problem
 from ..config.problem import require_problem
 from ..errors import SolverError
+from ..interrupts import watching
 from ..solvers.budget import check_run, check_sensitivity_run
 from ..solvers.hybrid import simulate_hybrid
 from ..solvers.results import LandingResult
@@ -268,6 +269,13 @@ def run_design_study(
         If IDAS fails inside an optimisation or on the baseline.
     """
     require_problem(problem, "optimize()")
+    with watching():
+        return _run_design_study(problem, source, hybrid, progress)
+
+
+def _run_design_study(
+    problem: Problem, source: str, hybrid: bool, progress: Callable[[str], None] | None
+) -> DesignStudy:
     start = time.perf_counter()
     o = problem.optimize
     laws = list(o.damping_laws) if o.kind != "payout_schedule" else [problem.isolator.damping_law]

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..config import Problem, Solver
 from ..errors import SolverError
+from ..interrupts import raise_if_interrupted
 from ..physics.model import OUTPUT_NAMES, ModelStructure, build_model
 from .casadi_tools import (
     BufferedFunction,
@@ -164,6 +165,7 @@ def run_partial(
     try:
         integrator(x0=x0, z0=z0, p=p)
     except RuntimeError as err:
+        raise_if_interrupted()  # casadi turns a Ctrl-C into an IDAS failure (IDA_RES_FAIL)
         failure = SolverError(f"IDAS failed: {err}", idas_status(str(err)))
     x = integrator.res[0].reshape(-1, x0.size)  # column-major n x N nonzeros = rows of N x n
     z = integrator.res[1].reshape(-1, z0.size)

@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolverError
+from ..interrupts import raise_if_interrupted
 from ..physics.model import ModelStructure, build_model
 from .casadi_tools import (
     CapturedText,
@@ -390,6 +391,7 @@ def simulate_sensitivities(
                     method, structure, directions, p, x0, z0, (duration, interval), (reltol, abstol, max_num_steps), jit
                 )
         except RuntimeError as err:
+            raise_if_interrupted()  # casadi turns a Ctrl-C into an IDAS failure
             failures.append(err)
             continue
         finally:

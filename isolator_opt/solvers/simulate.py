@@ -19,6 +19,7 @@ import numpy as np
 from ..config import Problem
 from ..config.problem import require_problem
 from ..errors import SolverError
+from ..interrupts import watching
 from ..physics.model import ALGEBRAIC_NAMES, OUTPUT_NAMES, STATE_NAMES, ModelStructure, build_model
 from .budget import check_run
 from .casadi_tools import BufferedFunction, output_grid, thread_buffer
@@ -78,6 +79,11 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     if outputs not in ("all", "metrics"):
         raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
     check_run(problem, outputs)
+    with watching():
+        return _simulate_with_retries(problem, outputs)
+
+
+def _simulate_with_retries(problem: Problem, outputs: str) -> LandingResult:
     try:
         return _simulate(problem, outputs)
     except SolverError as first:

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
+import signal
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -203,8 +204,13 @@ def run_sweep(
             if on_progress:
                 on_progress(len(chunk))
         return outcomes
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+    # the workers leave a Ctrl-C to this process, which cancels what has not started and waits for
+    # the chunks under way (a few landings), so that no worker is left behind and no traceback is printed
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_leave_interrupts_to_the_parent)
+    try:
         return _run_on(pool, chunks, on_progress)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_on(
@@ -214,12 +220,22 @@ def _run_on(
 ) -> list[LandingOutcome]:
     futures = {executor.submit(_chunk_outcomes, chunk): k for k, chunk in enumerate(chunks)}
     done: dict[int, list[LandingOutcome]] = {}
-    for future in concurrent.futures.as_completed(futures):
-        k = futures[future]
-        done[k] = future.result()
-        if on_progress:
-            on_progress(len(chunks[k]))
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            k = futures[future]
+            done[k] = future.result()
+            if on_progress:
+                on_progress(len(chunks[k]))
+    except BaseException:
+        for future in futures:
+            future.cancel()  # what has not started (an interrupt, or a failure in the executor itself)
+        raise
     return [outcome for k in range(len(chunks)) for outcome in done[k]]
+
+
+def _leave_interrupts_to_the_parent() -> None:
+    """A worker process ignores Ctrl-C (the terminal sends it to the whole process group): the sweep handles it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def metric_grid(outcomes: Sequence[LandingOutcome], key: str, shape: tuple[int, ...]) -> np.ndarray:
