@@ -232,7 +232,13 @@ def _cmd_converge(args: argparse.Namespace) -> int:
     from .studies.convergence import format_study, smoothing_study
 
     problem = _load(args)
-    print(format_study(smoothing_study(problem, args.factors)))
+    try:
+        study = smoothing_study(problem, args.factors)
+    except ProblemError as err:
+        if not err.source.startswith("smoothing factor"):
+            raise
+        raise ProblemError(f"--factors ({err.source})", err.key, err.reason, err.allowed) from None
+    print(format_study(study))
     return 0
 
 

@@ -64,9 +64,15 @@ def _writable_directory(option: str, shown: str, directory: Path) -> None:
         probe = probe.parent
     if not probe.is_dir():
         raise ProblemError(option, shown, f"{probe} is a file, not a directory", "a path in a writable directory")
-    if not os.access(probe, os.W_OK | os.X_OK):
+    # a trial directory made and removed: permissions alone do not tell (root, read-only mounts, /proc)
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".isolator-opt-probe-", dir=probe))
+    except OSError as err:
         made = "" if probe == directory else f" (to make {directory} in)"
-        raise ProblemError(option, shown, f"the directory {probe} is not writable{made}", "a writable directory")
+        reason = err.strerror or str(err)
+        raise ProblemError(
+            option, shown, f"the directory {probe} is not writable{made}: {reason}", "a writable directory"
+        ) from None
 
 
 def check_output_file(option: str, path: str | os.PathLike[str] | None, suffix: str | None = None) -> Path | None:

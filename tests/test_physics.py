@@ -63,10 +63,17 @@ def test_suspended_phase_matches_closed_form(paper: Problem, phase: float) -> No
     assert np.all(np.abs(res.states["theta"]) < 1e-12)  # symmetric: no rotation
 
 
-def test_static_equilibrium_stays_put(paper: Problem) -> None:
-    """No waves, no payout, no tilt: the consistent initial state is an equilibrium."""
+@pytest.mark.parametrize("stiffness", [2e6, 1e10, 1e11])
+def test_static_equilibrium_stays_put(paper: Problem, stiffness: float) -> None:
+    """No waves, no payout, no tilt: the consistent initial state is an equilibrium.
+
+    Also for isolators far stiffer than the extension-stop bumper (1e8 N/m),
+    where the plunger's rest penetration is set by the isolator's spring more
+    than by the bumper (it once started 1 mm off, with a 900 g transient).
+    """
     pb = paper.replace(
         equipment={"initial_tilt": 0.0},
+        isolator={"stiffness": stiffness},
         sea={"kind": "calm"},
         payout={"release_velocity": 0.0},
         solver={"duration": 20.0, "output_interval": 1e-2},

@@ -43,7 +43,10 @@ def test_rows_before_a_failure_are_those_of_a_run_that_does_not_fail(paper: Prob
     assert np.array_equal(x[:reached], x_full[:reached]) and np.array_equal(z[:reached], z_full[:reached])
 
 
-@pytest.mark.parametrize(("amplitude", "frequency"), [(2.4, 0.16), (2.0, 0.15)])
+# sea states where IDAS fails at the slam at the default tolerances; which ones do moves
+# with round-off in the initial state (2.0 m at 0.15 Hz stopped failing when the hanging
+# plungers' rest state went from a fixed point to Newton's method, 1e-12 m apart)
+@pytest.mark.parametrize(("amplitude", "frequency"), [(2.4, 0.16), (1.8, 0.15)])
 def test_resumed_violent_landing_matches_a_tight_run(paper: Problem, amplitude: float, frequency: float) -> None:
     pb = paper.replace(sea={"amplitude": amplitude, "frequency": frequency}, solver={"duration": 30.0})
     resumed = simulate(pb, outputs="metrics")

@@ -8,6 +8,7 @@ class of :data:`isolator_opt.physics.inputs.SEA_KINDS` or
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -63,6 +64,48 @@ class Problem:
             elif not isinstance(value, _SECTION_TYPES[f.name]):
                 expected = _SECTION_TYPES[f.name].__name__
                 fail(f.name, "", f"expected a {expected} section, got {type(value).__name__}", expected)
+        # the continuation simulates with the widths scaled: each stage must be a valid problem
+        for factor in self.optimize.smoothing_factors:
+            try:
+                self.smoothing.scaled(factor)
+            except ProblemError as err:
+                fail(
+                    "optimize",
+                    "smoothing_factors",
+                    f"the factor {factor:g} takes {err.key} out of its range ({err.reason})",
+                    "factors that keep every smoothing width in its range",
+                )
+
+    def near_range_edges(self, decades: float = 1.0) -> list[str]:
+        """The inputs near an end of their physical range, as ``key = value (range ...)`` text.
+
+        Near: within ``decades`` (powers of ten) of the end, or a tenth of the
+        range's span in decades if that is less.
+
+        What a solver failure's message points to: a run that fails with
+        inputs at the edge of the model's scales says which inputs they are.
+        The optimiser's own settings are left out (a landing does not use them).
+        """
+        found = []
+        for section in dataclasses.fields(self):
+            if section.name == "optimize":
+                continue
+            values = getattr(self, section.name)
+            for f in dataclasses.fields(values):
+                low, high = f.metadata.get("range") or (None, None)
+                x = getattr(values, f.name)
+                if not isinstance(x, float) or x <= 0:  # counts and switches have no scale
+                    continue
+                near = decades
+                if low is not None and high is not None and low > 0:  # a narrow range: a tenth of its span
+                    near = min(decades, 0.1 * math.log10(high / low))
+                near_low = low is not None and low > 0 and math.log10(x / low) < near
+                near_high = high is not None and high > 0 and math.log10(high / x) < near
+                if near_low or near_high:
+                    unit = f.metadata.get("unit") or ""
+                    ends = " to ".join("..." if b is None else f"{b:g}" for b in (low, high))
+                    found.append(f"{section.name}.{f.name} = {x:g}{' ' + unit if unit else ''} (range {ends})")
+        return found
 
     def replace(self, **sections: Mapping[str, Any]) -> Problem:
         """A copy with fields of sections replaced, e.g. ``replace(isolator={"stiffness": 2e5})``.

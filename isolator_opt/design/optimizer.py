@@ -62,6 +62,7 @@ import numpy as np
 from ..config import Problem
 from ..errors import SolverError
 from ..interrupts import raise_if_interrupted
+from ..solvers.casadi_tools import CapturedText, captured_c_stderr
 from .evaluator import (
     Block,
     LandingEvaluator,
@@ -233,6 +234,8 @@ class StageRecord:
     """largest move of each scaled design variable allowed to this solve"""
     accepted: bool = True
     """whether the next solve starts from this one's design (False: rejected, the trust radius halved)"""
+    solver_messages: str = ""
+    """what IPOPT, casadi and IDAS wrote to stderr during the solve, summarised ("" if nothing)"""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data."""
@@ -351,6 +354,7 @@ class _Solve:
     missed: np.ndarray
     trial: _Point
     y_full: np.ndarray
+    messages: list[str] = field(default_factory=list)
 
 
 class _Stage:
@@ -453,6 +457,7 @@ class _Stage:
         # on the first solve of a payout stage, which the hard solve met)
         order = (False, True) if round_ == 1 else (True, False)
         total_iterations = 0
+        messages: list[str] = []
         for elastic in order:
             w_new, sigma_new, stats, slack_left = _solve_rows(
                 self.problem,
@@ -466,6 +471,7 @@ class _Stage:
                 radius=self.radius,
             )
             total_iterations += int(stats["iter_count"])
+            messages += stats["solver_messages"]
             if str(stats["return_status"]) in IPOPT_SUCCESS:
                 break
         status = str(stats["return_status"])
@@ -490,6 +496,7 @@ class _Stage:
             missed,
             self._point(w_new, y_full),
             y_full,
+            messages,
         )
 
     def _record(self, result: _Solve, round_: int, accepted: bool, wall: float, runs: int) -> None:
@@ -508,6 +515,7 @@ class _Stage:
                 rows=int(self.active.sum()),
                 trust_radius=self.radius,
                 accepted=accepted,
+                solver_messages=CapturedText(lines=result.messages).summary(),
             )
         )
 
@@ -667,14 +675,17 @@ def _solve_rows(
     s0 = min(max(peak0, sigma or 0.0), sigma_max * (1 - 1e-3))
     lo, hi = _trust_box(space, w, radius)
     n_s = len(slacks)
+    messages = CapturedText()
     try:
-        sol = solver(
-            x0=np.concatenate([w, [s0], slack0]),
-            lbx=np.concatenate([lo, [0.0], np.zeros(n_s)]),
-            ubx=np.concatenate([hi, [sigma_max], np.full(n_s, np.inf)]),
-            lbg=np.array(lbg),
-            ubg=np.array(ubg),
-        )
+        # casadi's own warnings (a solve stopped by Ctrl-C) would otherwise reach the terminal
+        with captured_c_stderr() as messages:
+            sol = solver(
+                x0=np.concatenate([w, [s0], slack0]),
+                lbx=np.concatenate([lo, [0.0], np.zeros(n_s)]),
+                ubx=np.concatenate([hi, [sigma_max], np.full(n_s, np.inf)]),
+                lbg=np.array(lbg),
+                ubg=np.array(ubg),
+            )
     except RuntimeError as err:  # a Callback's SolverError surfaces through casadi as RuntimeError
         if evaluator.interrupted or _is_interrupt(err):
             raise KeyboardInterrupt from err
@@ -686,4 +697,5 @@ def _solve_rows(
     x = np.array(sol["x"]).ravel()
     n_w = space.size
     left = float(np.max(x[n_w + 1 :])) if n_s else 0.0
-    return x[:n_w], float(x[n_w]), solver.stats(), left
+    stats = dict(solver.stats(), solver_messages=messages.lines)
+    return x[:n_w], float(x[n_w]), stats, left

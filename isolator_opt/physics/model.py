@@ -76,8 +76,10 @@ from .outputs import OUTPUT_NAMES, output_table
 from .smoothing import (
     fischer_burmeister,
     one_sided_kelvin_voigt,
+    smooth_max0,
     smooth_max0_integral,
     smooth_max0_inverse,
+    smooth_step,
 )
 
 __all__ = [
@@ -321,6 +323,10 @@ def _inputs(structure: ModelStructure, sym: _Symbols) -> _Inputs:
     return _Inputs(zf, dzf, zf0, s, v, K_r, dK_r, K_r0)
 
 
+INITIAL_NEWTON_STEPS = 8
+"""Newton steps for the hanging plungers' rest penetration (quadratic convergence: 1e-16 in 3-5 from the start)."""
+
+
 def _initial_state(sym: _Symbols, geometry: BodyGeometry, K_r0: Any) -> tuple[Any, Any, Any]:
     """``(x0, z0, e0)``: at rest, hanging on the rope, the plungers on their extension stops.
 
@@ -340,13 +346,16 @@ def _initial_state(sym: _Symbols, geometry: BodyGeometry, K_r0: Any) -> tuple[An
     for i in range(2):
         gap0 = z_plat - attach0[i]
         lam = weight[i] * P["w_p"] / gap0
-        # plunger at rest on its extension stop: 0 = m g + K delta - F_ex - lam with
-        # F_ex the bumper force at penetration -delta (a fixed point: the bumper's
-        # smoothing changes the linear answer by ~w_es^2 / penetration)
-        pen = (weight[i] - lam) / (P["k_ex"] + P["K"])
-        for _ in range(3):
-            f_ex = weight[i] - lam - P["K"] * pen
-            pen = smooth_max0_inverse(f_ex, P["k_ex"] * P["w_es"]) / P["k_ex"]
+        # plunger at rest on its extension stop: K pen + k_ex smax(pen, w_es) = m g - lam,
+        # with pen = -delta the bumper's penetration. Newton from the unsmoothed answer:
+        # the left side is convex and increasing and the start lies right of the root,
+        # so the steps fall monotonically onto it. (A fixed point on the bumper alone
+        # diverges once K > k_ex: measured, a 900 g start transient at K = 1e10 N/m.)
+        rest = weight[i] - lam
+        pen = rest / (P["k_ex"] + P["K"])
+        for _ in range(INITIAL_NEWTON_STEPS):
+            residual = P["K"] * pen + P["k_ex"] * smooth_max0(pen, P["w_es"]) - rest
+            pen = pen - residual / (P["K"] + P["k_ex"] * smooth_step(pen, P["w_es"]))
         lam0.append(lam)
         delta0.append(-pen)
     F_r0 = (m1 + m2 + m3) * g - lam0[0] - lam0[1]

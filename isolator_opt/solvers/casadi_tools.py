@@ -16,13 +16,16 @@ Everything here is safe to use from several threads of one process:
   The solvers cache their CasADi Functions per process (building and
   compiling them once) and take a buffer of each per thread through
   :func:`thread_buffer`.
-- **SUNDIALS's own messages.** SUNDIALS writes its error messages to file
-  descriptor 2 from C. :func:`captured_c_stderr` sends that descriptor to a
-  file while a solver runs and hands back the text, so that callers can
-  summarise it in their results instead of printing it. The redirection is of
-  the process: while any thread captures, whatever any thread writes to
-  descriptor 2 is captured too (the capture of one call then holds the
-  messages of every call that ran at the same time).
+- **The solvers' own messages.** SUNDIALS writes its error messages to file
+  descriptor 2 from C; casadi writes its warnings (an IPOPT solve stopped by
+  Ctrl-C, for one: measured) through Python's ``sys.stderr``.
+  :func:`captured_c_stderr` takes both while a solver runs and hands back the
+  text, so that callers can summarise it in their results instead of
+  printing it. The redirection of descriptor 2 is of the process: while any
+  thread captures, whatever any thread writes there is captured too (the
+  capture of one call then holds the messages of every call that ran at the
+  same time). What goes through ``sys.stderr`` is taken from the capturing
+  thread only, the one casadi writes from.
 """
 
 from __future__ import annotations
@@ -309,20 +312,50 @@ class _Stderr:
     saved: int | None = None
     sink: Any = None  # a binary temporary file
     pid: int | None = None  # the process the state belongs to (a forked child starts afresh)
+    python: Any = None  # the _RoutedStderr standing in for sys.stderr while any thread captures
+
+
+_capturing = threading.local()  # .buffers: the lists of the capturing thread's open blocks
+
+
+class _RoutedStderr:
+    """``sys.stderr`` while captures run: a capturing thread's writes go to its blocks, others' pass through."""
+
+    def __init__(self, original: Any) -> None:
+        self.original = original
+
+    def write(self, text: str) -> int:
+        buffers = getattr(_capturing, "buffers", None)
+        if buffers:
+            for buffer in buffers:  # nested blocks each see the text, as with descriptor 2
+                buffer.append(text)
+            return len(text)
+        return self.original.write(text)
+
+    def flush(self) -> None:
+        with contextlib.suppress(Exception):
+            self.original.flush()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.original, name)
 
 
 @contextlib.contextmanager
 def captured_c_stderr() -> Iterator[CapturedText]:
-    """Send file descriptor 2 (where SUNDIALS writes from C) to a file for the block; yield its text.
+    """Take what the solvers write to stderr during the block (descriptor 2 and ``sys.stderr``); yield its text.
 
-    Python's own ``sys.stderr`` is flushed first, so that nothing written
-    before the block lands in it. Nested and concurrent blocks share one
-    redirection (module docstring); each gets the text written while it ran.
+    SUNDIALS writes to file descriptor 2 from C, casadi through Python's
+    ``sys.stderr`` (module docstring). Python's own ``sys.stderr`` is flushed
+    first, so that nothing written before the block lands in it. Nested and
+    concurrent blocks share one redirection; each gets the text written while
+    it ran (of ``sys.stderr``: by its own thread).
     """
     captured = CapturedText()
+    mine: list[str] = []
     with _Stderr.lock:
         if _Stderr.pid != os.getpid():
             _Stderr.sink, _Stderr.pid, _Stderr.depth, _Stderr.saved = tempfile.TemporaryFile(), os.getpid(), 0, None
+            _Stderr.python = None
         if _Stderr.depth == 0:
             with contextlib.suppress(Exception):
                 sys.stderr.flush()
@@ -330,19 +363,28 @@ def captured_c_stderr() -> Iterator[CapturedText]:
             _Stderr.sink.truncate()
             _Stderr.saved = os.dup(2)
             os.dup2(_Stderr.sink.fileno(), 2)
+            _Stderr.python = _RoutedStderr(sys.stderr)
+            sys.stderr = _Stderr.python
         _Stderr.depth += 1
         start = os.lseek(_Stderr.sink.fileno(), 0, os.SEEK_CUR)
+    if not hasattr(_capturing, "buffers"):
+        _capturing.buffers = []
+    _capturing.buffers.append(mine)
     try:
         yield captured
     finally:
+        _capturing.buffers.pop()  # blocks of one thread nest, so the last is this one
         with _Stderr.lock:
             fd = _Stderr.sink.fileno()
             end = os.lseek(fd, 0, os.SEEK_CUR)
             raw = os.pread(fd, max(0, end - start), start) if end > start else b""
             _Stderr.depth -= 1
             if _Stderr.depth == 0 and _Stderr.saved is not None:
+                if sys.stderr is _Stderr.python:  # unless something replaced it meanwhile, which then stays
+                    sys.stderr = _Stderr.python.original
+                _Stderr.python = None
                 os.dup2(_Stderr.saved, 2)
                 os.close(_Stderr.saved)
                 _Stderr.saved = None
-        captured.text = raw.decode("utf-8", "replace")
+        captured.text = raw.decode("utf-8", "replace") + "".join(mine)
         captured.lines = [line.strip() for line in captured.text.splitlines() if line.strip()]

@@ -28,6 +28,8 @@ plunger went through the platform.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -45,6 +47,7 @@ __all__ = [
     "PhysicalCheck",
     "PhysicalCheckFailed",
     "physical_checks",
+    "pointing_at_inputs",
     "require_physical",
 ]
 
@@ -147,3 +150,20 @@ def require_physical(checks: list[PhysicalCheck], what: str) -> None:
     if failed:
         said = "; ".join(f"{c.name}: {c.value:.4g} {c.unit}, allowed {c.sense} {c.limit:.4g}" for c in failed)
         raise PhysicalCheckFailed(f"{what}: the result fails its physical checks: {said}", checks=checks)
+
+
+@contextlib.contextmanager
+def pointing_at_inputs(problem: Problem) -> Iterator[None]:
+    """Add to a :class:`SolverError` raised in the block the inputs that lie near an end of their range.
+
+    An integrator's own message ("corrector convergence failed") says nothing
+    of the input behind it; with inputs at the edge of the model's scales
+    (:meth:`isolator_opt.config.Problem.near_range_edges`), those are the first suspects.
+    """
+    try:
+        yield
+    except SolverError as err:
+        edges = problem.near_range_edges()
+        if edges and err.args:
+            err.args = (f"{err.args[0]}; inputs near the end of their range: {'; '.join(edges)}", *err.args[1:])
+        raise

@@ -33,7 +33,7 @@ from .integration import (
 )
 from .refinement import refine
 from .results import LandingResult, compute_metrics
-from .sanity import physical_checks, require_physical
+from .sanity import physical_checks, pointing_at_inputs, require_physical
 
 __all__ = ["METRIC_OUTPUTS", "simulate"]
 
@@ -79,7 +79,7 @@ def simulate(problem: Problem, *, outputs: str = "all") -> LandingResult:
     if outputs not in ("all", "metrics"):
         raise ValueError(f"outputs must be 'all' or 'metrics', got {outputs!r}")
     check_run(problem, outputs)
-    with watching():
+    with watching(), pointing_at_inputs(problem):
         return _simulate_with_retries(problem, outputs)
 
 

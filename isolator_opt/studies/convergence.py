@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..config import Problem
+from ..errors import ProblemError
 from ..solvers.simulate import simulate
 
 DEFAULT_FACTORS = (2.0, 1.0, 0.5, 0.25)
@@ -31,10 +32,23 @@ class SmoothingStep:
 
 
 def smoothing_study(problem: Problem, factors: Sequence[float] = DEFAULT_FACTORS) -> list[SmoothingStep]:
-    """Simulate ``problem`` with its smoothing scaled by each factor (1 = as given)."""
+    """Simulate ``problem`` with its smoothing scaled by each factor (1 = as given).
+
+    Raises
+    ------
+    ProblemError
+        Before any landing is simulated, if a factor takes a width out of its
+        range; its source names the factor.
+    """
+    scaled = []
+    for factor in factors:  # every factor checked before the first landing
+        try:
+            scaled.append(problem.replace(smoothing=vars(problem.smoothing.scaled(factor))))
+        except ProblemError as err:
+            raise ProblemError(f"smoothing factor {factor:g}", err.key, err.reason, err.allowed) from None
     rows = []
-    for factor in factors:
-        res = simulate(problem.replace(smoothing=vars(problem.smoothing.scaled(factor))))
+    for factor, case in zip(factors, scaled):
+        res = simulate(case)
         m = res.metrics
         rows.append(
             SmoothingStep(

@@ -17,7 +17,7 @@ from ...physics.model import ModelStructure, build_model
 from ..budget import check_hybrid_run
 from ..casadi_tools import BufferedFunction, output_grid
 from ..results import ISOLATORS, LandingResult, compute_metrics
-from ..sanity import physical_checks, require_physical
+from ..sanity import physical_checks, pointing_at_inputs, require_physical
 from .equations import (
     CLOSE_KINDS,
     CONSTRAINT_NAMES,
@@ -345,6 +345,14 @@ def simulate_hybrid(
         raise ValueError(f"baumgarte_scale must be >= 0 (1/s), got {baumgarte_scale}")
     if not event_tolerance > 0:
         raise ValueError(f"event_tolerance must be > 0 (s), got {event_tolerance}")
+    with pointing_at_inputs(problem):
+        return _simulate_hybrid(problem, baumgarte_scale, event_tolerance, max_step)
+
+
+def _simulate_hybrid(
+    problem: Problem, baumgarte_scale: float, event_tolerance: float, max_step: float | None
+) -> LandingResult:
+    """:func:`simulate_hybrid` once its arguments are checked."""
     clock = time.perf_counter()
     run = _Run(problem, baumgarte_scale, event_tolerance, max_step)
     run.run()
