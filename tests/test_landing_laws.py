@@ -214,3 +214,22 @@ def test_a_hold_and_release_problem_file_round_trips(tmp_path) -> None:
     again = load_problem(path)
     assert again.payout == problem.payout
     assert again.payout.release(again) == problem.payout.release(problem)
+
+
+@pytest.mark.parametrize(
+    "field", ["lowering_velocity", "hold_height", "release_velocity", "ramp_time", "min_wait", "forecast_rate"]
+)
+def test_a_field_moves_only_the_parameters_the_law_declares(field) -> None:
+    # the optimiser takes sensitivities along the declared parameters only: one it missed would be a wrong gradient
+    problem = _problem("forecast", memory=120.0, forecast_horizon=2.0, forecast_rate=0.2)
+    law = problem.payout
+    names = law.structure().parameter_names
+    p0 = np.array(law.parameter_values_for(problem))
+    value = getattr(law, field)
+    moved = np.zeros(len(names), dtype=bool)
+    for step in (1.05, 0.95):
+        changed = problem.replace(payout={field: value * step})
+        moved |= np.array(changed.payout.parameter_values_for(changed)) != p0
+    declared = law.parameters_moved_by(field)
+    assert {n for n, m in zip(names, moved, strict=True) if m} <= set(declared)
+    assert moved.any()

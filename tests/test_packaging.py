@@ -16,7 +16,17 @@ from isolator_opt.config import load_problem, resolve_problem, shipped_problems
 
 from .conftest import ROOT
 
-SHIPPED = {"codesign", "hold_release", "paper", "payout_schedule", "robust_phase", "seastate", "size_isolator"}
+SHIPPED = {
+    "codesign",
+    "hold_release",
+    "max_hs",
+    "paper",
+    "payout_schedule",
+    "robust_phase",
+    "robust_sea",
+    "seastate",
+    "size_isolator",
+}
 
 
 def test_pyproject_names_every_subpackage() -> None:
@@ -39,7 +49,7 @@ def test_shipped_problems_are_found_by_name_from_anywhere(tmp_path, monkeypatch)
     (tmp_path / "paper.toml").write_text("[isolator]\nstiffness = 3e5\n")
     assert load_problem("paper.toml").isolator.stiffness == 3e5
     assert resolve_problem("paper.toml") == "paper.toml"
-    with pytest.raises(ValueError, match="shipped problems, by name: codesign, hold_release, paper, "):
+    with pytest.raises(ValueError, match="shipped problems, by name: codesign, hold_release, max_hs, paper, "):
         load_problem("no_such_case")
 
 

@@ -36,10 +36,15 @@ SIZING_TARGET_S = 60.0
 """Issue 4: isolator sizing for one damping law in under a minute on this machine."""
 
 
-def _slsqp(problem: Problem, law: str, max_iterations: int) -> dict[str, Any]:
+def _slsqp(problem: Problem, law: str, max_iterations: int, scenario_seeds: list[int] | None = None) -> dict[str, Any]:
     space = design_space(problem, law)
     prepared = prepare(problem, space)
-    evaluator = LandingEvaluator(prepared, space, [0.0])
+    if scenario_seeds is None:
+        evaluator = LandingEvaluator(prepared, space, [0.0])
+    else:
+        from ..design.sea import scenario_problems
+
+        evaluator = LandingEvaluator(prepared, space, scenarios=scenario_problems(prepared, scenario_seeds))
     w0 = space.initial.copy()
     evaluator.set_windows(w0)
     blocks = evaluator.blocks()

@@ -46,6 +46,15 @@ def register_bench(sub: argparse._SubParsersAction) -> None:
         help="the speed targets with and without casadi's hot path bypassed and the compiled-code cache, each in "
         "its own process: startup, landing, simulate, map, curve, sizing (comma-separated; default all)",
     )  # fmt: skip
+    p_bench.add_argument(
+        "--sea-design", action="store_true",
+        help="time a robust sizing over realisations (1 and --workers processes, scipy SLSQP) and a max-Hs study "
+        "on the sea-state problem",
+    )  # fmt: skip
+    p_bench.add_argument(
+        "--scenarios", type=_number(1, 1000, integer=True), default=20, help="with --sea-design: realisations"
+    )
+    p_bench.add_argument("--no-max-hs", action="store_true", help="with --sea-design: skip the max-Hs study")
     p_bench.add_argument("--json", metavar="PATH")
     p_bench.set_defaults(func=_cmd_bench)
 
@@ -71,6 +80,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         opt_report = run_optimize_benchmark(problem)
         print(format_optimize_benchmark(opt_report))
         _write_json(args.json, opt_report)
+        return 0
+    if args.sea_design:
+        from ..bench.sea_design import format_sea_design_benchmark, run_sea_design_benchmark
+
+        sea_problem = problem if hasattr(problem.sea, "seed") else load_problem("seastate", list(args.set or []))
+        sea_report = run_sea_design_benchmark(
+            sea_problem, scenarios=args.scenarios, workers=args.workers or 2, max_hs=not args.no_max_hs
+        )
+        print(format_sea_design_benchmark(sea_report))
+        _write_json(args.json, sea_report)
         return 0
     if args.scale:
         _require_extra("--scale", "distributed")

@@ -47,6 +47,7 @@ CHECKS = (
     "finite list",
     "increasing list",
     "positive ranges",
+    "finite ranges",
 )
 
 
@@ -104,7 +105,7 @@ def check_value(check: Check, value: Any, bounds: tuple[float | None, float | No
 def _check_range(check: Check, value: Any, bounds: tuple[float | None, float | None]) -> str | None:
     low, high = bounds
     numbers: list[float] = []
-    if check == "positive ranges":
+    if check in ("positive ranges", "finite ranges"):
         numbers = [x for _, lo, hi in value for x in (lo, hi)]
     elif isinstance(value, tuple):
         numbers = [float(v) for v in value]
@@ -141,6 +142,11 @@ def _check(check: Check, value: Any) -> str | None:
         for _, low, high in value:
             if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= high):
                 return "a table of [low, high] ranges with 0 < low <= high"
+        return None
+    if check == "finite ranges":
+        for _, low, high in value:
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                return "a table of [low, high] ranges of finite numbers with low <= high"
         return None
     if check.endswith("list"):
         inner = check.removesuffix(" list")

@@ -34,7 +34,9 @@ def _objective_names() -> tuple[str, ...]:
     return objective_names()
 
 
-OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign")
+OPTIMIZE_KINDS = ("size_isolator", "payout_schedule", "codesign", "robust_sea", "max_hs")
+SEA_DESIGN_KINDS = ("robust_sea", "max_hs")
+"""The kinds designed over realisations of a sea state (:mod:`isolator_opt.design.sea`)."""
 MAX_PAYOUT_NODES = 200
 """Payout nodes a design may have (each a design variable and a sensitivity column)."""
 
@@ -292,7 +294,15 @@ class Optimize(Section):
     chooses the release velocity at nodes every ``payout_node_interval`` up
     to ``payout_nodes_until`` (and the heave feedback gain when
     ``heave_feedback``) and minimises the peak |a_G| over the whole run;
-    ``codesign`` chooses both. Every design keeps |a_G| <= the equipment's
+    ``codesign`` chooses both. ``robust_sea`` designs the isolators (when
+    ``design_isolator``) and the payout law's fields named in ``law_bounds``
+    over ``scenario_seeds`` realisations of the problem's sea state, the worst
+    retained scenario's peak minimised, every criterion held on all but a
+    number of them that the target risk and confidence set, then verified on
+    held-out realisations by the acceptance rule and re-solved with the worst
+    violators added; ``max_hs`` finds, for the same variables, the largest Hs
+    of the problem's sea (period, heading, spectral shape and seeds fixed) at
+    which that holds (:mod:`isolator_opt.design.sea`). Every design keeps |a_G| <= the equipment's
     limit (``criteria.equipment_acceleration``) over the whole run, the
     stroke within ``stroke - criteria.stroke_margin``, both
     plungers on the platform from ``landing_horizon`` on, and the equipment
@@ -417,6 +427,70 @@ class Optimize(Section):
         None,
         True,
     )
+    scenario_seeds: int = spec(
+        "-",
+        "robust_sea, max_hs: realisations of the sea state optimised at once (seeds 0, 1, ... of [sea])",
+        "integer>=1",
+        20,
+        range=(1, 1000),
+    )
+    design_isolator: bool = spec("-", "robust_sea, max_hs: K and C are variables (false: the problem's)", None, True)
+    law_bounds: RangeTable = spec(
+        "the field's",
+        "robust_sea, max_hs: payout fields that are variables, with bounds, e.g. { hold_height = [0.3, 2.0] }",
+        "finite ranges",
+        (),
+        range=(-1e5, 1e5),
+    )
+    discard_scenarios: int = spec(
+        "-",
+        "robust_sea, max_hs: realisations the design may break (-1: as many as the scenario approach's guarantee "
+        "allows for the rule's risk and confidence, often none; k >= 0: an empirical 1 - k/N quantile design, "
+        "the held-out verdict its only guarantee)",
+        None,
+        -1,
+        range=(-1, 1000),
+    )
+    holdout_first_seed: int = spec(
+        "-",
+        "robust_sea, max_hs: first seed of the held-out realisations that verify a design (never optimised on)",
+        "integer>=1",
+        1000,
+        range=(1, 10**6),
+    )
+    exchange_rounds: int = spec(
+        "-",
+        "robust_sea, max_hs, scenario phases: solves, each with the worst held-out violators of the last added",
+        "integer>=1",
+        4,
+        range=(1, 100),
+    )
+    exchange_add: int = spec(
+        "-", "held-out violators added to the scenarios after a solve (the worst first)", "integer>=1", 4,
+        range=(1, 1000),
+    )  # fmt: skip
+    trigger_width: float = spec(
+        "m/s",
+        "robust_sea, max_hs: the forecast trigger's smoothed switch in the scenarios the optimiser reads "
+        "(times each smoothing factor; 0: exact); held-out landings use the problem's own trigger",
+        "nonnegative",
+        0.005,
+        range=(0.0, 10.0),
+    )
+    verify_realisations: int = spec(
+        "-",
+        "robust_sea, max_hs: held-out realisations of the chosen design re-simulated by tight IDAS and the hybrid "
+        "method",
+        "nonnegative",
+        3,
+        range=(0, 1000),
+    )
+    hs_min: float = spec("m", "max_hs: lowest Hs searched", "positive", 0.25, range=(0.01, 30.0))
+    hs_max: float = spec("m", "max_hs: highest Hs searched", "positive", 6.0, range=(0.01, 30.0))
+    hs_resolution: float = spec(
+        "-", "max_hs: relative step of the acceptance rule's check of the boundary (5 %: 1.05 Hs refused)",
+        "positive", 0.05, range=(1e-3, 1.0),
+    )  # fmt: skip
 
     def damping_range(self, law: str) -> tuple[float, float]:
         """Bounds on C for ``law`` (its unit): from ``damping_bounds``, else the law's default bounds."""
@@ -430,10 +504,14 @@ class Optimize(Section):
         for name, _, _ in self.damping_bounds:
             if name not in ISOLATOR_LAWS:
                 fail("damping_bounds", f"has {name!r}, not a damping law", ", ".join(law_names()))
+        for name, low, high in self.law_bounds:
+            if not low < high:
+                fail("law_bounds", f"{name} = [{low:g}, {high:g}] is not an interval", "[low, high] with low < high")
         for lo, hi in (
             ("stiffness_min", "stiffness_max"),
             ("feedback_gain_min", "feedback_gain_max"),
             ("winch_speed_min", "winch_speed_max"),
+            ("hs_min", "hs_max"),
         ):
             if getattr(self, lo) > getattr(self, hi):
                 fail(lo, f"is above optimize.{hi}", f"<= optimize.{hi}")

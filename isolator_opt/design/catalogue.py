@@ -21,6 +21,7 @@ chooses the objective by name. Nothing here integrates, prints or plots.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
@@ -28,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..config import GRAVITY, Problem
+from ..config.sections import SEA_DESIGN_KINDS
 from ..criteria import replace_or_append
 from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
 
@@ -104,6 +106,14 @@ class SampleWindows:
     """first sample of the minimised window"""
     coarse: np.ndarray
     """every ``optimize.stroke_sample_interval`` (and the last sample)"""
+    first_touchdown: int = -1
+    """first sample with a plunger on the platform at the run that fixed the rows (-1: none, or not known)"""
+
+    def before_touchdown(self, lead: float) -> np.ndarray:
+        """The samples more than ``lead`` (s) before the first touchdown (all of them if there was none)."""
+        if self.first_touchdown < 0:
+            return np.arange(self.t.size)
+        return np.flatnonzero(self.t < self.t[self.first_touchdown] - lead)
 
 
 @dataclass(frozen=True)
@@ -239,8 +249,21 @@ def _always(_: Problem) -> bool:
 
 
 def _payout_designed(problem: Problem) -> bool:
-    """The payout is part of the design (its winch limits and landing horizon apply)."""
-    return problem.optimize.kind != "size_isolator"
+    """The payout is part of the design (its winch limits apply; the peak is minimised over the whole run)."""
+    o = problem.optimize
+    if o.kind in SEA_DESIGN_KINDS:
+        return bool(o.law_bounds) or o.heave_feedback
+    return o.kind != "size_isolator"
+
+
+def _scheduled(problem: Problem) -> bool:
+    """A payout schedule is designed (its landing horizon applies: the schedule decides when it lands)."""
+    return problem.optimize.kind in ("payout_schedule", "codesign")
+
+
+def _at_sea(problem: Problem) -> bool:
+    """Designed over realisations of a sea state (where the touchdown speed binds)."""
+    return problem.optimize.kind in SEA_DESIGN_KINDS
 
 
 def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, np.ndarray]) -> int:
@@ -381,6 +404,22 @@ def _winch_accel_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[lis
     rows: list[Any] = []
     lo: list[float] = []
     hi: list[float] = []
+    if space.law_fields and hasattr(problem.payout, "winch_accelerations"):
+        # a landing law's own speed changes, as expressions of its fields (variables or numbers)
+        values: dict[str, Any] = {f.name: getattr(problem.payout, f.name) for f in dataclasses.fields(problem.payout)}
+        for i, name in enumerate(space.names):
+            if name.startswith("payout."):
+                values[name.removeprefix("payout.")] = w[i] * space.scales[i]
+        if space.has("payout_gain"):
+            k = space.names.index("payout_gain")
+            values["heave_feedback_gain"] = w[k] * space.scales[k]
+        gain = values["heave_feedback_gain"]
+        for accel in problem.payout.winch_accelerations(values):
+            for sign in (1.0, -1.0):
+                rows.append(accel + sign * gain * problem.sea.acceleration_bound)
+                lo.append(-o.winch_accel_max)
+                hi.append(o.winch_accel_max)
+        return rows, lo, hi
     if not space.payout_times:
         return rows, lo, hi
     v = space.payout_velocity_terms(w)
@@ -403,6 +442,40 @@ def _winch_accel_rows(problem: Problem, space: DesignSpace, w: Any) -> tuple[lis
         lo += [-o.winch_accel_max] * len(rate)
         hi += [o.winch_accel_max] * len(rate)
     return rows, lo, hi
+
+
+def _touchdown_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    speeds = [abs(e["velocity"]) for e in result.metrics.touchdowns if e["kind"] == "touchdown"]
+    limit = problem.criteria.touchdown_speed
+    return [ConstraintCheck.of("touchdown speed", max(speeds, default=0.0), limit, "<=", "m/s", 1e-3 * limit)]
+
+
+def _hook_load_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    from ..criteria import dynamic_amplification_limit, static_hook_load
+
+    limit = dynamic_amplification_limit(problem)[0]
+    value = result.metrics.peak_tension / static_hook_load(problem)
+    return [ConstraintCheck.of("hook load (dynamic amplification)", value, limit, "<=", "of the static", 1e-3)]
+
+
+def _slack_sling_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
+    from ..criteria import static_hook_load
+
+    limit = problem.criteria.min_tension_share
+    value = result.metrics.min_tension_before_landing / static_hook_load(problem)
+    return [ConstraintCheck.of("rope tension before touchdown", value, limit, ">=", "of the static", 1e-3)]
+
+
+def _hook_scale(problem: Problem, component: int = 0) -> float:
+    from ..criteria import static_hook_load
+
+    return static_hook_load(problem)
+
+
+def _daf_bounds(problem: Problem) -> tuple[float, float]:
+    from ..criteria import dynamic_amplification_limit
+
+    return (-np.inf, dynamic_amplification_limit(problem)[0])
 
 
 def _winch_scale(problem: Problem) -> float:
@@ -453,7 +526,9 @@ for _limit in (
     # at rest on the isolators: corner speeds over the last rest window
     Limit(
         name="rest_speed",
-        applies=_always,
+        # not at sea: a sea state's landings are judged by the criteria (a landing that did not
+        # happen counts as a break), not by being at rest at a fixed end time
+        applies=lambda problem: not _at_sea(problem),
         output="attach_velocity",
         components=(0, 1),
         scale=lambda problem, i: problem.optimize.rest_speed,
@@ -477,7 +552,7 @@ for _limit in (
     # both plungers on the platform from the landing horizon on (payout designs: the payout decides when)
     Limit(
         name="landed",
-        applies=_payout_designed,
+        applies=_scheduled,
         output="platform_force",
         components=(0, 1),
         scale=lambda problem, i: problem.plunger_weights[i],
@@ -500,6 +575,44 @@ for _limit in (
         check=_winch_speed_check,
     ),
     Limit(name="winch_accel", applies=_payout_designed, linear=_winch_accel_rows, check=_winch_accel_check),
+    # at sea the touchdown speed binds (the winch and the heave set it, not the isolator): the smooth
+    # approach speed of each plunger (physics/outputs.py) on every sample, the criterion on a re-simulation
+    Limit(
+        name="touchdown_speed",
+        applies=_at_sea,
+        output="approach_speed",
+        components=(0, 1),
+        scale=lambda problem, i: problem.criteria.touchdown_speed,
+        # 1 % below the limit: the sampled approach reads a touchdown up to 1 % slow (APPROACH_WIDTH)
+        bounds=lambda problem: (-np.inf, 0.99),
+        rows=lambda problem, w: np.arange(w.t.size),
+        select=_near_upper(0.4),
+        check=_touchdown_check,
+    ),
+    # the hook load (the dynamic amplification and the snap loads after a slack, one limit for both:
+    # the peak tension of the whole run bounds the snaps' peaks) and no slack sling before touchdown
+    Limit(
+        name="hook_load",
+        applies=_at_sea,
+        output="rope_tension",
+        scale=_hook_scale,
+        bounds=_daf_bounds,
+        rows=lambda problem, w: np.arange(w.t.size),
+        # within 3 % of the static load of the limit (the rope holds about 1.0 most of the time)
+        select=lambda seg, lo, hi: seg >= hi - 0.03,
+        check=_hook_load_check,
+    ),
+    Limit(
+        name="slack_sling",
+        applies=_at_sea,
+        output="rope_tension",
+        scale=_hook_scale,
+        bounds=lambda problem: (problem.criteria.min_tension_share, np.inf),
+        # before the touchdown (less a lead: the design moves it), where a slack sling is a hazard
+        rows=lambda problem, w: w.before_touchdown(problem.optimize.touchdown_lead),
+        select=lambda seg, lo, hi: seg <= lo + 0.3,
+        check=_slack_sling_check,
+    ),
 ):
     register_limit(_limit)
 

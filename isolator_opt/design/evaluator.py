@@ -12,17 +12,21 @@ their limit at a solution). Nothing here prints or plots.
 
 from __future__ import annotations
 
+import concurrent.futures
+import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..config import Problem
 from ..errors import SolverError
 from ..physics.model import OUTPUT_NAMES, ModelStructure, build_model
-from ..solvers.sensitivity import SensitivityRun, simulate_sensitivities
+from ..solvers.results import CONTACT_FRACTION
+from ..solvers.sensitivity import Directions, SensitivityRun, simulate_sensitivities
 from .catalogue import Limit, Objective, SampleWindows, applicable_limits, objective_for
-from .space import DesignSpace, time_shifted
+from .space import LAW_PREFIX, DesignSpace, time_shifted
 
 NEIGHBOURS = 3
 """Samples either side of a selected one that are selected with it (a spike moves with the design)."""
@@ -114,20 +118,31 @@ class LandingEvaluator:
     scenario. Call :meth:`set_windows` first: it fixes each scenario's rows.
     """
 
-    def __init__(self, problem: Problem, space: DesignSpace, shifts: list[float]) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        space: DesignSpace,
+        shifts: list[float] | None = None,
+        scenarios: list[Problem] | None = None,
+        executor: concurrent.futures.Executor | None = None,
+    ) -> None:
         self.problem = problem
+        self.executor = executor
+        """where the scenarios' runs go (None: in this process, one after the other)"""
         self.space = space
         self.objective = objective_for(problem)
         self.structure = ModelStructure.from_problem(problem)
         model = build_model(self.structure)
-        self.scenarios = []
-        for shift in shifts:
-            scenario = time_shifted(problem, shift)
-            self.scenarios.append(_Scenario(scenario, model.parameter_vector(scenario)))
-        self.indices = [model.index(n) for n in space.names]
+        if scenarios is None:
+            scenarios = [time_shifted(problem, shift) for shift in (shifts or [0.0])]
+        self.scenarios = [_Scenario(sc, model.parameter_vector(sc)) for sc in scenarios]
+        self._map = _ParameterMap(problem, space, model)
+        self.indices = [model.index(space.names[i]) for i in space.model_variables]
         # the outputs the objective and the limits read, and only those (in the model's order)
         needed = {self.objective.output, *self.objective.window_outputs}
         needed |= {limit.output for limit in applicable_limits(problem) if limit.output is not None}
+        if any(limit.name == "slack_sling" for limit in applicable_limits(problem)):
+            needed.add("platform_force")  # where the touchdown is
         self.outputs = tuple(name for name in OUTPUT_NAMES if name in needed)
         o = problem.optimize
         self.stride = max(1, int(round(o.stroke_sample_interval / o.sample_interval)))
@@ -140,47 +155,67 @@ class LandingEvaluator:
         """set when a Ctrl-C arrived inside an IPOPT callback (see :mod:`isolator_opt.design.optimizer`)"""
 
     # ----------------------------------------------------------------- runs
-    def _run(self, scenario: _Scenario, w: np.ndarray) -> SensitivityRun:
+    def _settings(self) -> dict[str, Any]:
         o = self.problem.optimize
-        p = scenario.p.copy()
-        p[self.indices] = w * self.space.scales
+        return {
+            "duration": self.problem.solver.duration,
+            "interval": o.sample_interval,
+            "reltol": o.reltol,
+            "abstol": o.abstol,
+            "max_num_steps": self.problem.solver.max_num_steps,
+            "jit": o.jit,
+            "outputs": self.outputs,
+        }
+
+    def _runs(self, w: np.ndarray) -> list[SensitivityRun | SolverError]:
+        """Every scenario's run at ``w`` (in order), on the executor if there is one; a failure as its error.
+
+        The parameter vectors and the chain of a law's fields are computed here
+        and the runs are the same function on the same numbers wherever they
+        go, so that the iterates do not depend on the executor (tested).
+        """
+        prepared = [self._map.parameters(scenario, w) for scenario in self.scenarios]
+        settings = self._settings()
         start = time.perf_counter()
         try:
-            for factor in (1.0, 10.0):  # as simulate(): one retry 10x tighter
+            if self.executor is None or len(prepared) == 1:
+                raw = [_integrate(self.structure, p, self._map.directions, settings) for p, _ in prepared]
+            else:
+                futures = [
+                    self.executor.submit(_integrate, self.structure, p, self._map.directions, settings)
+                    for p, _ in prepared
+                ]
                 try:
-                    run = simulate_sensitivities(
-                        self.structure,
-                        p,
-                        self.space.directions,
-                        duration=self.problem.solver.duration,
-                        interval=o.sample_interval,
-                        reltol=o.reltol / factor,
-                        abstol=o.abstol / factor,
-                        max_num_steps=self.problem.solver.max_num_steps,
-                        jit=o.jit,
-                        outputs=self.outputs,
-                    )
-                    break
-                except SolverError:
-                    if factor != 1.0:
-                        raise
+                    raw = [f.result() for f in futures]
+                except BaseException:
+                    for f in futures:
+                        f.cancel()
+                    raise
         finally:
-            self.runs += 1
+            self.runs += len(prepared)
             self.run_time += time.perf_counter() - start
-        self.t = run.t
-        return run
+        out: list[SensitivityRun | SolverError] = []
+        for (_, chain), run in zip(prepared, raw, strict=True):
+            if isinstance(run, tuple):
+                out.append(SolverError(run[0], run[1]))
+                continue
+            self.t = run.t
+            out.append(run if chain is None else _chained(run, chain))
+        return out
 
     def set_windows(self, w: np.ndarray) -> None:
         """Fix each scenario's rows from a run at ``w`` (the objective's window starts where it says)."""
-        for k, scenario in enumerate(self.scenarios):
-            run = self._run(scenario, w)
+        for k, (scenario, run) in enumerate(zip(self.scenarios, self._runs(w), strict=True)):
+            if isinstance(run, SolverError):
+                raise run
             t = run.t
             n = t.size
             coarse = np.arange(0, n, self.stride)
             if coarse[-1] != n - 1:
                 coarse = np.append(coarse, n - 1)
             start = self.objective.window_start(self.problem, t, run.values)
-            scenario.blocks = blocks_for(self.problem, k, SampleWindows(t, start, coarse), self.objective)
+            windows = SampleWindows(t, start, coarse, _first_touchdown(self.problem, run.values))
+            scenario.blocks = blocks_for(self.problem, k, windows, self.objective)
         self._cache = None
 
     # ------------------------------------------------------------ functions
@@ -198,10 +233,8 @@ class LandingEvaluator:
         if self._cache is not None and np.array_equal(self._cache[0], w):
             return self._cache[1], self._cache[2]
         ys, js = [], []
-        for scenario in self.scenarios:
-            try:
-                run = self._run(scenario, w)
-            except SolverError:
+        for scenario, run in zip(self.scenarios, self._runs(w), strict=True):
+            if isinstance(run, SolverError):
                 # a trial point IDAS cannot integrate: non-finite values make IPOPT
                 # cut its step back (an evaluation error), as for any undefined point
                 self.failures += 1
@@ -221,6 +254,166 @@ class LandingEvaluator:
         """Largest ``|y|`` over the minimised windows of all scenarios (the NLP's objective at ``w``)."""
         y, _ = self.evaluate(w)
         return sampled_peak(self.blocks(), y)
+
+
+def _first_touchdown(problem: Problem, values: dict[str, np.ndarray]) -> int:
+    """The first sample with a plunger on the platform (-1: none, or the platform force not computed)."""
+    force = values.get("platform_force")
+    if force is None:
+        return -1
+    weights = np.array(problem.plunger_weights)
+    down = np.any(force > CONTACT_FRACTION * weights[:, None], axis=0)
+    return int(np.argmax(down)) if down.any() else -1
+
+
+def _integrate(
+    structure: ModelStructure, p: np.ndarray, directions: Directions, settings: dict[str, Any]
+) -> SensitivityRun | tuple[str, str]:
+    """One scenario's run with its sensitivities, as :func:`simulate` does it: one retry 10x tighter.
+
+    A module-level function of plain arguments, so that a worker process (or a
+    Dask worker) runs it as this process would; an IDAS failure comes back as
+    ``(message, status)``, not as an exception to pickle.
+    """
+    for factor in (1.0, 10.0):
+        try:
+            return simulate_sensitivities(
+                structure,
+                p,
+                directions,
+                duration=settings["duration"],
+                interval=settings["interval"],
+                reltol=settings["reltol"] / factor,
+                abstol=settings["abstol"] / factor,
+                max_num_steps=settings["max_num_steps"],
+                jit=settings["jit"],
+                outputs=settings["outputs"],
+            )
+        except SolverError as err:
+            if factor != 1.0:
+                return (str(err.args[0]) if err.args else str(err), str(getattr(err, "status", "IDAS_FAILED")))
+    raise AssertionError("unreachable")
+
+
+FD_STEP = 1e-6
+"""Central-difference step (scaled design units) of the payout parameters' derivatives in a law's fields.
+
+The release instant is exact to 1e-10 s (:mod:`isolator_opt.physics.inputs.triggers`), the rest is
+closed-form: the differences are good to about 1e-4 relative, far below what IPOPT needs."""
+
+
+class _ParameterMap:
+    """The model's parameter vector of a scenario at a design ``w``, and how it moves with ``w``.
+
+    A variable that is a model parameter (K, C, the feedback gain, the Hs
+    scale) is set directly and is its own sensitivity direction. A payout
+    field (``payout.<field>``), and the Hs scale where the payout law reads
+    the sea (a triggered release), move the payout's parameters through the
+    law itself (the release instant, the lowering time): those parameters
+    are the directions, and their derivatives in ``w`` (central differences,
+    :data:`FD_STEP`) chain into the design's Jacobian.
+    """
+
+    def __init__(self, problem: Problem, space: DesignSpace, model) -> None:  # type: ignore[no-untyped-def]
+        self.space = space
+        self.direct = list(space.model_variables)
+        self.direct_index = [model.index(space.names[i]) for i in self.direct]
+        reads_sea = hasattr(problem.payout, "release")
+        self.derived = [
+            j for j, n in enumerate(space.names) if n.startswith(LAW_PREFIX) or (n == "heave_scale" and reads_sea)
+        ]
+        if not self.derived:
+            self.directions = space.directions
+            self.payout_slice = slice(0, 0)
+            return
+        names = list(model.parameter_names)
+        n_payout = len(ModelStructure.from_problem(problem).payout.parameter_names)
+        self.payout_slice = slice(len(names) - n_payout, len(names))
+        direct_names = [space.names[i] for i in self.direct]
+        # only the parameters that a designed field (or the Hs, through a trigger) moves are directions
+        moved: set[str] = set()
+        payout_names = names[self.payout_slice]
+        for j in self.derived:
+            field_name = "sea" if space.names[j] == "heave_scale" else space.names[j].removeprefix(LAW_PREFIX)
+            these = problem.payout.parameters_moved_by(field_name)
+            moved |= set(payout_names if these is None else these)
+        self.extra = [
+            k
+            for k in range(self.payout_slice.start, self.payout_slice.stop)
+            if names[k] in moved and names[k] not in direct_names
+        ]
+        p0 = model.parameter_vector(problem)
+        extra_scales = [max(abs(float(p0[k])), 1.0) for k in self.extra]
+        self.directions = Directions(
+            tuple(direct_names + [names[k] for k in self.extra]),
+            tuple([float(space.scales[i]) for i in self.direct] + extra_scales),
+        )
+        self.extra_scales = np.array(extra_scales)
+
+    def _payout(self, scenario: Problem, w: np.ndarray) -> np.ndarray:
+        """The payout's parameters of ``scenario`` with the design's law fields and Hs."""
+        values = self.space.values(w)
+        law = {n.removeprefix(LAW_PREFIX): v for n, v in values.items() if n.startswith(LAW_PREFIX)}
+        changes: dict[str, dict[str, float]] = {}
+        if law:
+            changes["payout"] = law
+        if "heave_scale" in values and self.space.hs_reference is not None:
+            changes["sea"] = {"hs": self.space.hs_reference * values["heave_scale"]}
+        problem = scenario.replace(**changes) if changes else scenario
+        return np.array(problem.payout.parameter_values_for(problem), dtype=float)
+
+    def parameters(self, scenario: _Scenario, w: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(p, chain)``: the parameter vector and ``d(direction)/dw`` (None: the directions are ``w``)."""
+        p = scenario.p.copy()
+        if self.derived:
+            p[self.payout_slice] = self._payout(scenario.problem, w)
+        p[self.direct_index] = w[self.direct] * self.space.scales[self.direct]
+        if not self.derived:
+            return p, None
+        n_dir, n_w = self.directions.size, self.space.size
+        chain = np.zeros((n_dir, n_w))
+        for row, j in enumerate(self.direct):
+            chain[row, j] = 1.0
+        offset = self.payout_slice.start
+        rows = [k - offset for k in self.extra]
+        for j in self.derived:
+            step = np.zeros(n_w)
+            step[j] = FD_STEP
+            up = self._payout(scenario.problem, w + step)[rows]
+            down = self._payout(scenario.problem, w - step)[rows]
+            chain[len(self.direct) :, j] += (up - down) / (2 * FD_STEP) / self.extra_scales
+        return p, chain
+
+
+def _chained(run: SensitivityRun, chain: np.ndarray) -> SensitivityRun:
+    """``run`` with its Jacobians per unit of the design (``d/dw = d/d(direction) @ chain``)."""
+    jacobians = {name: jac @ chain for name, jac in run.jacobians.items()}
+    return dataclasses.replace(run, jacobians=jacobians)
+
+
+def scenario_violations(evaluator: LandingEvaluator, w: np.ndarray, tol: float, sigma_max: float | None) -> list[float]:
+    """Per scenario, its largest limit violation at ``w`` on every sample (scaled units; 0: none; inf: IDAS failed).
+
+    With ``sigma_max`` the minimised peak beyond it counts too (``max_hs``, where the peak is a limit).
+    """
+    y, _ = evaluator.evaluate(w)
+    worst = [0.0] * len(evaluator.scenarios)
+    if not np.all(np.isfinite(y)):
+        return [float("inf")] * len(evaluator.scenarios)
+    slack = max(tol, 1e-6)
+    for block, sl in block_slices(evaluator.blocks()):
+        seg = y[sl]
+        if not seg.size:
+            continue
+        if block.is_objective:
+            if sigma_max is None:
+                continue
+            over = float(np.max(np.abs(seg))) - sigma_max
+        else:
+            over = float(np.max(np.maximum(block.lower - seg, seg - block.upper)))
+        if over > slack:
+            worst[block.scenario] = max(worst[block.scenario], over)
+    return worst
 
 
 def sampled_peak(blocks: list[Block], y: np.ndarray) -> float:

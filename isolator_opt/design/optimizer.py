@@ -51,6 +51,7 @@ design so far, accepted only if it is better. Nothing here prints or plots.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import time
 from dataclasses import dataclass, field
@@ -70,6 +71,7 @@ from .evaluator import (
     block_slices,
     linear_rows,
     sampled_peak,
+    scenario_violations,
     select_rows,
     violated_rows,
     violation,
@@ -257,6 +259,8 @@ class SolveResult:
     history: list[StageRecord] = field(default_factory=list)
     problem: Problem | None = None
     """the base problem with the design in it (unsmoothed continuation end point)"""
+    scenario_violations: list[float] = field(default_factory=list)
+    """per scenario, its largest limit violation at the design on every sample of the last stage (0: none)"""
 
 
 def _ipopt_options(problem: Problem) -> dict[str, Any]:
@@ -285,7 +289,15 @@ def _ipopt_options(problem: Problem) -> dict[str, Any]:
     return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
 
 
-def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | None = None) -> SolveResult:
+def solve_design(
+    problem: Problem,
+    space: DesignSpace,
+    shifts: list[float] | None = None,
+    *,
+    scenarios: list[Problem] | None = None,
+    start: np.ndarray | None = None,
+    executor: concurrent.futures.Executor | None = None,
+) -> SolveResult:
     """Solve the minimax design NLP for one design space by IPOPT, with continuation on the smoothing.
 
     Parameters
@@ -297,6 +309,14 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         Time shifts of the crane-tip motion of the scenarios (s, see
         :func:`isolator_opt.design.space.scenario_shifts`); default from
         ``optimize.scenario_phases``.
+    scenarios : list of Problem, optional
+        The scenarios themselves (realisations of a sea state, each in the
+        design space's form); instead of ``shifts``.
+    start : ndarray, optional
+        The starting design (scaled); default ``space.initial``.
+    executor : concurrent.futures.Executor, optional
+        Where the scenarios' runs go (worker processes, a Dask client's
+        executor); default: in this process. The iterates are the same.
 
     Returns
     -------
@@ -311,14 +331,15 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         starting design of the first stage.
     """
     o = problem.optimize
-    if shifts is None:
+    if shifts is None and scenarios is None:
         shifts = scenario_shifts(problem, o.scenario_phases)
-    w = space.initial.copy()
+    w = (space.initial if start is None else start).copy()
     history: list[StageRecord] = []
     sigma: float | None = None
     start_all = time.perf_counter()
     for factor in o.smoothing_factors:
-        stage = _Stage(with_smoothing(problem, factor), space, shifts, factor, history)
+        smoothed = None if scenarios is None else [with_smoothing(sc, factor) for sc in scenarios]
+        stage = _Stage(with_smoothing(problem, factor), space, shifts, factor, history, smoothed, executor)
         if not stage.start(w, sigma):
             break  # the last stage's design cannot be integrated at this smoothing: not converged
         stage.exchange_rounds()
@@ -327,6 +348,11 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
             break
     if sigma is None:
         raise SolverError(f"IDAS failed at the starting design: {history[0].status}", "START_POINT_FAILED")
+    sigma_max = stage.evaluator.objective.upper_bound(stage.problem) if space.has("heave_scale") else None
+    try:
+        broken = scenario_violations(stage.evaluator, w, o.tol, sigma_max)
+    except SolverError:
+        broken = [float("inf")] * len(stage.evaluator.scenarios)
     return SolveResult(
         space=space,
         w=w,
@@ -338,6 +364,7 @@ def solve_design(problem: Problem, space: DesignSpace, shifts: list[float] | Non
         wall_time_s=time.perf_counter() - start_all,
         history=history,
         problem=space.problem(problem, w),
+        scenario_violations=broken,
     )
 
 
@@ -372,13 +399,21 @@ class _Stage:
     """
 
     def __init__(
-        self, problem: Problem, space: DesignSpace, shifts: list[float], factor: float, history: list[StageRecord]
+        self,
+        problem: Problem,
+        space: DesignSpace,
+        shifts: list[float] | None,
+        factor: float,
+        history: list[StageRecord],
+        scenarios: list[Problem] | None = None,
+        executor: concurrent.futures.Executor | None = None,
     ) -> None:
         self.problem = problem
         self.space = space
         self.factor = factor
         self.history = history
-        self.evaluator = LandingEvaluator(problem, space, shifts)
+        self.evaluator = LandingEvaluator(problem, space, shifts, scenarios, executor)
+        self.realisations = scenarios is not None
         self.radius = TRUST_RADIUS
 
     def start(self, w: np.ndarray, sigma: float | None) -> bool:
@@ -412,10 +447,25 @@ class _Stage:
 
     def _point(self, w: np.ndarray, y: np.ndarray) -> _Point:
         o = self.problem.optimize
-        return _Point(w, sampled_peak(self.blocks, y), violation(self.problem, self.space, self.blocks, y, w, o.tol))
+        peak = sampled_peak(self.blocks, y)
+        broken = violation(self.problem, self.space, self.blocks, y, w, o.tol)
+        if self.space.has("heave_scale"):
+            # the largest Hs is the objective: the peak is a limit like the others
+            sigma_max = self.evaluator.objective.upper_bound(self.problem)
+            over = peak - sigma_max
+            broken = max(broken, over) if over > o.tol else broken
+        return _Point(w, peak, broken, _merit(self.space, w, peak))
 
     def exchange_rounds(self) -> None:
-        """Exchange rounds until a solve succeeds on every sample, the radius collapses or the rounds run out."""
+        """Exchange rounds until a solve succeeds on every sample, the radius collapses or the rounds run out.
+
+        An infeasible design whose violation the last :data:`STALL_ROUNDS` rounds
+        lowered by less than :data:`STALL_GAIN` stops the stage too: the limits
+        cannot be met from here (each round of a robust design is a full IPOPT
+        solve over every scenario; measured: 12 rounds, 8 minutes, on a touchdown
+        speed that no isolator changes).
+        """
+        violations = [self.best.violation]
         for round_ in range(1, MAX_EXCHANGE_ROUNDS + 1):
             t_round, runs0 = time.perf_counter(), self.evaluator.runs
             w_start, sigma_start = self.best.w, self.best_sigma
@@ -442,6 +492,14 @@ class _Stage:
                     self.history[-1].status = f"Trust_Region_Collapsed ({self.history[-1].status})"
                     return
                 y_full, _ = self.evaluator.evaluate(self.best.w)
+            violations.append(self.best.violation)
+            if (
+                not self.best.feasible
+                and len(violations) > STALL_ROUNDS
+                and violations[-1] > (1.0 - STALL_GAIN) * violations[-1 - STALL_ROUNDS]
+            ):
+                self.history[-1].status = f"Limits_Not_Met_Stalled ({self.history[-1].status})"
+                return
             # the samples the solve broke (and the rows the rules now pick at the
             # design the next solve starts from) join the active set
             self.active = select_rows(self.blocks, y_full, self.active | broken, self.best_sigma)
@@ -456,7 +514,10 @@ class _Stage:
         # A later one starts on samples the last solve broke: elastic limits first
         # (measured: hard limits drifted there in the co-design; elastic ones stalled
         # on the first solve of a payout stage, which the hard solve met)
-        order = (False, True) if round_ == 1 else (True, False)
+        # Realisations of a sea often start broken (a touchdown too fast), and a hard solve from there
+        # ran to its iteration limit before the elastic one (measured: 2 x 200 iterations, 420 s)
+        hard_first = round_ == 1 and (self.best.feasible or not self.realisations)
+        order = (False, True) if hard_first else (True, False)
         total_iterations = 0
         messages: list[str] = []
         for elastic in order:
@@ -484,7 +545,13 @@ class _Stage:
         missed = violated_rows(self.blocks, y_full, sigma_new, o.tol)
         # a solve that ended on its trust box but no longer lowers the peak has only
         # moved along a flat direction: it does not need another round
-        boxed = _on_trust_box(self.space, w_start, w_new, self.radius) and (sigma_start - sigma_new) > 1e-4 * sigma_new
+        gain = _merit(self.space, w_start, sigma_start) - _merit(self.space, w_new, sigma_new)
+        # max_hs: the rule's check of the boundary steps the Hs by hs_resolution; a round that raised it by
+        # a tenth of that has found it (measured: five more rounds walking C up the box for 0.3 % of Hs)
+        enough = 0.1 * o.hs_resolution if self.space.has("heave_scale") else 1e-4 * abs(
+            _merit(self.space, w_new, sigma_new)
+        )  # fmt: skip
+        boxed = _on_trust_box(self.space, w_start, w_new, self.radius) and gain > enough
         success = ipopt_ok and limits_met and not missed.any() and not boxed
         return _Solve(
             w_new,
@@ -540,6 +607,10 @@ schedule). A solve that ends on this box is followed by another from there.
 """
 
 
+STALL_ROUNDS = 2
+STALL_GAIN = 0.05
+"""An infeasible stage stops when :data:`STALL_ROUNDS` rounds lowered its violation by less than this share."""
+
 MIN_TRUST_RADIUS = TRUST_RADIUS / 64
 """Below this trust radius (six rejected solves in a row) the stage stops, not converged."""
 
@@ -563,20 +634,41 @@ class _Point:
     w: np.ndarray
     peak: float
     violation: float
+    merit: float = float("nan")
+    """what is minimised: the peak (g), or minus the Hs scale (``max_hs``)"""
+
+    def __post_init__(self) -> None:
+        if np.isnan(self.merit):
+            object.__setattr__(self, "merit", self.peak)
 
     @property
     def feasible(self) -> bool:
         return self.violation == 0.0
 
     def better_than(self, other: _Point) -> bool:
-        """Feasible beats infeasible; then the lower peak (both feasible) or the smaller violation (neither)."""
+        """Feasible beats infeasible; then the lower merit (both feasible) or the smaller violation (neither)."""
         if not (np.isfinite(self.peak) and np.isfinite(self.violation)):
             return False
         if self.feasible != other.feasible:
             return self.feasible
         if not self.feasible:
             return self.violation < other.violation * (1 - 1e-9)
-        return self.peak < other.peak * (1 - 1e-9)
+        return self.merit < other.merit - 1e-9 * abs(other.merit)
+
+
+HS_SIGMA_WEIGHT = 1e-3
+"""``max_hs``: the weight of the peak (g) against the Hs scale in the objective, ``-scale + weight sigma``.
+
+Small, so that the largest Hs decides; not zero, so that sigma stays on the peak (the epigraph's bound
+keeps the peak within the limit either way)."""
+
+
+def _merit(space: DesignSpace, w: np.ndarray, peak: float) -> float:
+    """What a design is judged by: its peak (g), or with the variable Hs (``max_hs``) minus its scale."""
+    if space.has("heave_scale"):
+        k = space.names.index("heave_scale")
+        return -float(w[k] * space.scales[k]) + HS_SIGMA_WEIGHT * peak
+    return peak
 
 
 ELASTIC_WEIGHT = 10.0
@@ -655,9 +747,13 @@ def _solve_rows(
     lbg += lo_rows
     ubg += hi_rows
     s_all = ca.vertcat(*slacks) if slacks else ca.MX(0, 1)
+    merit = sv
+    if space.has("heave_scale"):
+        k = space.names.index("heave_scale")
+        merit = -wv[k] * float(space.scales[k]) + HS_SIGMA_WEIGHT * sv
     nlp = {
         "x": ca.vertcat(wv, sv, s_all),
-        "f": sv + ELASTIC_WEIGHT * ca.sum1(s_all),
+        "f": merit + ELASTIC_WEIGHT * ca.sum1(s_all),
         "g": ca.vertcat(*g_parts),
     }
     opts = _ipopt_options(problem)

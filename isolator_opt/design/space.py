@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..config import GRAVITY, Problem
+from ..config.sections import SEA_DESIGN_KINDS
 from ..errors import ProblemError
 from ..physics.laws import ISOLATOR_LAWS
 from ..solvers.sensitivity import Directions
@@ -54,11 +55,25 @@ class DesignSpace:
     payout_times: tuple[float, ...]
     fixed: tuple[tuple[str, float], ...] = ()
     """model parameters the design sets but does not vary (the first payout node when starting from rest), SI"""
+    hs_reference: float | None = None
+    """m: with the variable ``heave_scale`` (``max_hs``), the Hs at scale 1"""
 
     @property
     def directions(self) -> Directions:
-        """The sensitivity directions of these variables."""
+        """The sensitivity directions of these variables (without law fields: each is a model parameter)."""
+        if self.law_fields:
+            raise ValueError("a design with payout fields has no fixed directions: see LandingEvaluator")
         return Directions(self.names, tuple(float(s) for s in self.scales))
+
+    @property
+    def law_fields(self) -> tuple[str, ...]:
+        """The payout section's fields that are variables (``payout.<field>``), by field name."""
+        return tuple(n.removeprefix(LAW_PREFIX) for n in self.names if n.startswith(LAW_PREFIX))
+
+    @property
+    def model_variables(self) -> tuple[int, ...]:
+        """Positions of the variables that are model parameters themselves (not payout fields)."""
+        return tuple(i for i, n in enumerate(self.names) if not n.startswith(LAW_PREFIX))
 
     @property
     def size(self) -> int:
@@ -102,6 +117,12 @@ class DesignSpace:
             changes["payout"] = {"kind": "schedule", "times": self.payout_times, "velocities": velocities}
         if "payout_gain" in values:
             changes.setdefault("payout", {})["heave_feedback_gain"] = values["payout_gain"]
+        law = {n.removeprefix(LAW_PREFIX): v for n, v in values.items() if n.startswith(LAW_PREFIX)}
+        if law:
+            changes.setdefault("payout", {}).update(law)
+        if "heave_scale" in values:
+            assert self.hs_reference is not None
+            changes["sea"] = {"hs": self.hs_reference * values["heave_scale"]}
         return base.replace(**changes)
 
     def describe(self, w: np.ndarray) -> dict[str, Any]:
@@ -118,7 +139,55 @@ class DesignSpace:
             out["payout_velocities_m_per_s"] = [values[f"payout_v{k}"] for k in range(len(self.payout_times))]
         if "payout_gain" in values:
             out["heave_feedback_gain"] = values["payout_gain"]
+        law = {n.removeprefix(LAW_PREFIX): v for n, v in values.items() if n.startswith(LAW_PREFIX)}
+        if law:
+            out["payout_law"] = law
+        if "heave_scale" in values:
+            out["hs_m"] = float(self.hs_reference * values["heave_scale"])  # type: ignore[operator]
         return out
+
+
+HS_SCALE = 3.0
+"""``max_hs``: the design variable of the Hs is ``heave_scale / HS_SCALE`` (see :func:`design_space`)."""
+
+LAW_PREFIX = "payout."
+"""Variables named ``payout.<field>`` are fields of the payout section (``optimize.law_bounds``)."""
+
+
+def _check_sea_design(source: str, problem: Problem) -> None:
+    """``robust_sea`` and ``max_hs``: a sea with realisations, law fields the payout has, an Hs range around it."""
+    o = problem.optimize
+    if not hasattr(problem.sea, "seed"):
+        raise ProblemError(
+            source, "optimize.kind", f"{o.kind!r} needs a sea with realisations; sea.kind = {problem.sea.kind!r}",
+            "sea.kind = 'jonswap'",
+        )  # fmt: skip
+    fields = {f.name: f for f in dataclasses.fields(problem.payout)}
+    for name, low, high in o.law_bounds:
+        f = fields.get(name)
+        numeric = f is not None and f.type in ("float", float) and name != "heave_feedback_gain"
+        if not numeric:
+            allowed = [n for n, g in fields.items() if g.type in ("float", float) and n != "heave_feedback_gain"]
+            raise ProblemError(
+                source, "optimize.law_bounds", f"{name!r} is not a number of payout.kind = {problem.payout.kind!r}",
+                ", ".join(allowed) + " (the gain: optimize.heave_feedback)",
+            )  # fmt: skip
+        lo_f, hi_f = f.metadata.get("range") or (None, None)
+        if (lo_f is not None and low < lo_f) or (hi_f is not None and high > hi_f):
+            raise ProblemError(
+                source, "optimize.law_bounds", f"{name} = [{low:g}, {high:g}] leaves payout.{name}'s range",
+                f"within [{lo_f}, {hi_f}]",
+            )  # fmt: skip
+    if not o.design_isolator and not o.law_bounds and not (o.kind == "max_hs" or o.heave_feedback):
+        raise ProblemError(
+            source, "optimize.design_isolator", "false with no optimize.law_bounds leaves nothing to design",
+            "true, or payout fields in optimize.law_bounds",
+        )  # fmt: skip
+    if o.kind == "max_hs" and not o.hs_min < problem.sea.hs < o.hs_max:  # type: ignore[attr-defined]
+        raise ProblemError(
+            source, "optimize.hs_min", f"sea.hs = {problem.sea.hs:g} m, the start, is outside [hs_min, hs_max]",  # type: ignore[attr-defined]
+            "hs_min < sea.hs < hs_max",
+        )  # fmt: skip
 
 
 def _check_bounds(source: str, problem: Problem) -> None:
@@ -126,6 +195,12 @@ def _check_bounds(source: str, problem: Problem) -> None:
     o = problem.optimize
     if problem.isolator.stroke <= problem.criteria.stroke_margin:
         raise ProblemError(source, "criteria.stroke_margin", "leaves no stroke to use", "< isolator.stroke")
+    if o.kind in SEA_DESIGN_KINDS:
+        _check_sea_design(source, problem)
+    elif o.law_bounds:
+        raise ProblemError(
+            source, "optimize.law_bounds", f"is used with kind = 'robust_sea' or 'max_hs', not {o.kind!r}", "{}"
+        )
     if o.kind != "size_isolator":
         if o.payout_nodes_until < o.payout_node_interval:
             raise ProblemError(
@@ -177,7 +252,8 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
     initial: list[float] = []
     times: tuple[float, ...] = ()
     fixed: list[tuple[str, float]] = []
-    if o.kind in ("size_isolator", "codesign"):
+    hs_reference = None
+    if o.kind in ("size_isolator", "codesign") or (o.kind in SEA_DESIGN_KINDS and o.design_isolator):
         c_lo, c_hi = o.damping_range(law)
         # start feasible on the stroke: at least 1.15x the stiffness at which the
         # equipment's weight, shared by the two isolators, uses the allowed stroke
@@ -226,6 +302,38 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
             lower.append(o.feedback_gain_min)
             upper.append(o.feedback_gain_max)
             initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
+    if o.kind in SEA_DESIGN_KINDS:
+        if o.heave_feedback:
+            names.append("payout_gain")
+            labels.append("heave_feedback_gain")
+            units.append("-")
+            scales.append(1.0)
+            lower.append(o.feedback_gain_min)
+            upper.append(o.feedback_gain_max)
+            initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
+        fields = {f.name: f for f in dataclasses.fields(problem.payout)}
+        for name, lo, hi in o.law_bounds:
+            v0 = float(np.clip(getattr(problem.payout, name), lo, hi))
+            scale = max(abs(v0), 0.5 * (hi - lo))
+            names.append(LAW_PREFIX + name)
+            labels.append(name)
+            units.append(fields[name].metadata.get("unit") or "-")
+            scales.append(scale)
+            lower.append(lo / scale)
+            upper.append(hi / scale)
+            initial.append(v0 / scale)
+        if o.kind == "max_hs":
+            hs_reference = float(problem.sea.hs)  # type: ignore[attr-defined]
+            names.append("heave_scale")
+            labels.append("hs")
+            units.append("m")
+            # a unit of w is 3 x the reference Hs, so that the trust radius (0.1) lets a solve move the Hs
+            # by 30 %: the limits are nearly linear in it (the crane-tip motion is), and the exchange often
+            # adds realisations that need a much lower Hs than the last solve's
+            scales.append(HS_SCALE)
+            lower.append(o.hs_min / hs_reference / HS_SCALE)
+            upper.append(o.hs_max / hs_reference / HS_SCALE)
+            initial.append(1.0 / HS_SCALE)
     return DesignSpace(
         law=law,
         names=tuple(names),
@@ -237,11 +345,19 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
         initial=np.array(initial),
         payout_times=times,
         fixed=tuple(fixed),
+        hs_reference=hs_reference,
     )
 
 
 def prepare(problem: Problem, space: DesignSpace) -> Problem:
-    """``problem`` in the form the design space moves: its law, and a schedule payout on the design's nodes."""
+    """``problem`` in the form the design space moves: its law, and a schedule payout on the design's nodes.
+
+    With the variable Hs (``max_hs``) the sea's peak enhancement is fixed at
+    its value for the starting Hs, so that the sea at another Hs is the same
+    realisation scaled (DNV's rule would change the spectrum's shape with Hs).
+    """
+    if space.hs_reference is not None:
+        problem = problem.replace(sea={"gamma": float(problem.sea.peak_enhancement)})  # type: ignore[attr-defined]
     return space.problem(problem, space.initial)
 
 
@@ -267,4 +383,10 @@ def with_smoothing(problem: Problem, factor: float) -> Problem:
     """``problem`` with its smoothing scaled by ``factor`` (1: unchanged), see :meth:`Smoothing.scaled`."""
     if factor == 1.0:
         return problem
-    return dataclasses.replace(problem, smoothing=problem.smoothing.scaled(factor))
+    smoothed = dataclasses.replace(problem, smoothing=problem.smoothing.scaled(factor))
+    width = getattr(problem.payout, "trigger_width", 0.0)
+    if width > 0:  # a smoothed trigger (designs for the sea) is continued with the contacts
+        smoothed = dataclasses.replace(
+            smoothed, payout=dataclasses.replace(problem.payout, trigger_width=width * factor)
+        )
+    return smoothed

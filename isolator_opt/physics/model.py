@@ -483,6 +483,7 @@ def _outputs(sym: _Symbols, inputs: _Inputs, forces: _Forces, qdd: Any) -> dict[
         extension_force=f.mu,
         platform_force=f.lam,
         gap=f.gap,
+        closing_speed=[-r for r in f.gap_rate],
         attach_velocity=f.attach_v,
         rope_tension=f.F_r,
         rope_elongation=f.e,

@@ -30,6 +30,7 @@ OUTPUT_NAMES = (
     "extension_force",
     "platform_force",
     "gap",
+    "approach_speed",
     "attach_velocity",
     "rope_tension",
     "rope_elongation",
@@ -42,6 +43,16 @@ OUTPUT_NAMES = (
     "supply_power",
 )
 """Outputs of both simulators, in this order; 2-vectors are (B, C). Units: m, m/s, m/s2, rad, N, N/m, J, W."""
+
+APPROACH_WIDTH = 0.05
+"""m: the gap over which a plunger's closing speed counts as its approach to a touchdown (``approach_speed``).
+
+``approach_speed = closing speed * exp(-(gap / width)^2)``: the touchdown
+speed as a smooth output that the optimiser can bound on every sample. On a
+5 ms grid a plunger closing at 1 m/s is at most 5 mm above the platform at
+its last sample before contact, where the weight is 0.99: the sampled
+approach reads the touchdown speed 1 % low at most (the criterion itself
+reads the touchdown events, :mod:`isolator_opt.criteria`)."""
 
 
 def _pair(value: Any) -> Any:
@@ -62,6 +73,7 @@ def output_table(
     extension_force: Sequence[Any] | Any,
     platform_force: Sequence[Any] | Any,
     gap: Sequence[Any] | Any,
+    closing_speed: Sequence[Any] | Any,
     attach_velocity: Sequence[Any] | Any,
     rope_tension: Any,
     rope_elongation: Any,
@@ -77,7 +89,9 @@ def output_table(
     ``q``, ``qd``, ``qdd`` are the generalised coordinates (``z1``, ``theta``
     and the two plunger coordinates), their rates and accelerations; the
     plunger coordinates enter only through the kinetic energy
-    ``m_i q_i'^2 / 2`` (a gap or a position: the same speed). The keyword
+    ``m_i q_i'^2 / 2`` (a gap or a position: the same speed);
+    ``closing_speed`` is how fast each plunger approaches the platform (m/s,
+    positive closing). The keyword
     arguments are the simulator's own pieces; a pair may be given as a
     2-vector or as a sequence of two expressions.
     """
@@ -101,6 +115,7 @@ def output_table(
         "extension_force": _pair(extension_force),
         "platform_force": _pair(platform_force),
         "gap": _pair(gap),
+        "approach_speed": _pair(closing_speed) * ca.exp(-((_pair(gap) / APPROACH_WIDTH) ** 2)),
         "attach_velocity": _pair(attach_velocity),
         "rope_tension": rope_tension,
         "rope_elongation": rope_elongation,

@@ -155,6 +155,9 @@ def design_overrides(design: dict[str, Any]) -> dict[str, dict[str, Any]]:
         }
         if design.get("heave_feedback_gain") is not None:
             out["payout"]["heave_feedback_gain"] = float(design["heave_feedback_gain"])
+    elif isinstance(design.get("payout"), dict):
+        # a landing law designed for the sea (robust_sea, max_hs): its whole payout section
+        out["payout"] = dict(design["payout"])
     if not out:
         raise ValueError("the design has neither an isolator (stiffness_N_per_m) nor a payout (payout_times_s)")
     return out

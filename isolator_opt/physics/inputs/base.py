@@ -202,6 +202,15 @@ class PayoutInput(Section):
         """
         return self.parameter_values()
 
+    def parameters_moved_by(self, name: str) -> tuple[str, ...] | None:
+        """The model parameters that the field ``name`` (``"sea"``: the crane-tip motion) moves; None: any of them.
+
+        An optimiser that varies a field of the law takes the derivatives of
+        these only (each a sensitivity direction of every run): a law that
+        says nothing is taken to move them all.
+        """
+        return None
+
     def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The scheduled release velocity as piecewise-linear nodes (times s, velocities m/s)."""
         raise NotImplementedError
@@ -217,11 +226,14 @@ class PayoutInput(Section):
         """Rules against the rest of ``problem`` (its platform, sea and run); ``fail`` names this section's key."""
 
 
+@functools.lru_cache(maxsize=64)
 def heave_motion(sea: HeaveInput) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """``motion(t) -> (z_f, dz_f/dt)`` of ``sea`` as numbers, fast enough for a trigger's scan and root search.
 
     A structure with a numpy ``series`` (a spectral sea: chirp-z FFTs) uses
-    it; any other evaluates its CasADi expressions on the times at once.
+    it; any other evaluates its CasADi expressions on the times at once. One
+    function per sea (cached), so that a trigger may cache what it computed
+    from one motion (the forecast's fit, for every threshold an optimiser tries).
     """
     structure = sea.structure()
     p = np.array(sea.parameter_values(), dtype=float)

@@ -167,6 +167,14 @@ class HoldReleaseSection(PayoutInput):
         "m/s", "trigger = 'forecast': largest predicted |heave rate| that counts as calm", "positive", 0.3,
         range=(1e-4, 20.0),
     )  # fmt: skip
+    trigger_width: float = spec(
+        "m/s",
+        "trigger = 'forecast': width of a smoothed (logistic) switch at forecast_rate, for an optimiser's gradients "
+        "(0: the exact, causal trigger, as every reported landing uses)",
+        "nonnegative",
+        0.0,
+        range=(0.0, 10.0),
+    )
     heave_feedback_gain: float = spec("-", FEEDBACK_DOC, "finite", 0.0, range=GAIN_RANGE)
 
     # -- the model's numbers
@@ -190,6 +198,17 @@ class HoldReleaseSection(PayoutInput):
             float(self.heave_feedback_gain),
         )
 
+    def parameters_moved_by(self, name: str) -> tuple[str, ...] | None:
+        """The payout parameters a field moves (every field that times the trigger moves the release instant)."""
+        moved = {
+            "lowering_velocity": ("payout_lower_velocity", "payout_lower_time", "payout_release_time"),
+            "hold_height": ("payout_lower_time", "payout_release_time"),
+            "release_velocity": ("payout_release_velocity",),
+            "ramp_time": ("payout_ramp_time", "payout_release_time"),
+            "heave_feedback_gain": ("payout_gain",),
+        }
+        return moved.get(name, ("payout_release_time",))
+
     def lowering_time(self, clearance: float) -> float:
         """s: ``T_l``, the lowering from ``clearance`` (m) to the hold height at the lowering speed."""
         return max(clearance - self.hold_height, 0.0) / self.lowering_velocity
@@ -203,6 +222,17 @@ class HoldReleaseSection(PayoutInput):
     def release(self, problem: Any) -> Release:
         """When this law releases on ``problem``'s sea (computed once per law, sea and clearance)."""
         return _release(self, problem.sea, float(problem.platform.initial_clearance))
+
+    @staticmethod
+    def winch_accelerations(values: dict[str, Any]) -> list[Any]:
+        """The largest scheduled winch accelerations (m/s2), of the lowering and of the release.
+
+        ``values`` holds the fields by name, numbers or expressions (the
+        optimiser's variables): a smoothstep from rest to ``v`` over ``T``
+        peaks at ``1.5 v / T`` (without the heave feedback, which the caller adds).
+        """
+        ramp = values["ramp_time"]
+        return [1.5 * values["lowering_velocity"] / ramp, 1.5 * values["release_velocity"] / ramp]
 
     def nodes(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The release speed from t = 0 (a start for a schedule design; the hold has no fixed times)."""
@@ -220,6 +250,8 @@ class HoldReleaseSection(PayoutInput):
         """A band with its ends in order; a forecast with enough samples to fit."""
         if self.trigger == "band" and not self.band_low < self.band_high:
             fail("band_low", f"must be below band_high ({self.band_high:g} m), got {self.band_low:g}", "< band_high")
+        if self.trigger_width > 0 and self.trigger != "forecast":
+            fail("trigger_width", f"smooths the forecast trigger only; trigger = {self.trigger!r} is exact", "0")
         if self.trigger == "forecast":
             needed = (2 * self.forecast_order + 2) * self.forecast_interval
             if self.memory < needed:

@@ -50,22 +50,28 @@ class SpectralHeave:
 
     Parameters (in this order in the slice): ``f_0`` (Hz), ``df`` (Hz), then
     the real parts and the imaginary parts of ``c_k`` (m), ``n_components``
-    of each.
+    of each, then ``heave_scale`` (-), a factor on the whole motion: 1 for the
+    sea as given. For fixed seeds and spectral shape the crane-tip motion is
+    ``Hs`` times a unit realisation, so the scale is the significant wave
+    height as a model parameter (what ``optimize.kind = "max_hs"`` moves; a
+    factor of exactly 1 leaves every number as it was).
     """
 
     n_components: int
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        """``heave_f0``, ``heave_df``, ``heave_re_k`` for every k, ``heave_im_k`` for every k."""
+        """``heave_f0``, ``heave_df``, ``heave_re_k`` and ``heave_im_k`` for every k, ``heave_scale``."""
         n = self.n_components
-        return ("heave_f0", "heave_df") + tuple(f"heave_{part}_{k}" for part in ("re", "im") for k in range(n))
+        parts = tuple(f"heave_{part}_{k}" for part in ("re", "im") for k in range(n))
+        return ("heave_f0", "heave_df") + parts + ("heave_scale",)
 
     def complex_components(self, p: Any) -> tuple[Any, Any, Any]:
         """``(Re c_k, Im c_k, f_k)`` (m, m, Hz), column vectors (the steady start reads them)."""
         n = self.n_components
         freqs = p[0] + p[1] * ca.DM(np.arange(n, dtype=float))
-        return p[2 : 2 + n], p[2 + n : 2 + 2 * n], freqs
+        scale = p[2 + 2 * n]
+        return scale * p[2 : 2 + n], scale * p[2 + n : 2 + 2 * n], freqs
 
     def expressions(self, t: Any, p: Any) -> tuple[Any, Any, Any]:
         """Heave ``z_f`` (m), its rate (m/s) and acceleration (m/s2) at time ``t``.
@@ -86,9 +92,10 @@ class SpectralHeave:
                 sr, si = sr * rr - si * ri + wk * re[k], sr * ri + si * rr + wk * im[k]
             sums.append((sr, si))
         cr, ci = ca.cos(w0 * t), ca.sin(w0 * t)
+        scale = p[2 + 2 * n]
 
         def turned(s: tuple[Any, Any]) -> tuple[Any, Any]:
-            return cr * s[0] - ci * s[1], ci * s[0] + cr * s[1]
+            return scale * (cr * s[0] - ci * s[1]), scale * (ci * s[0] + cr * s[1])
 
         z = turned(sums[0])[1]  # Im(sum c_k e^(i w_k t))
         dz = turned(sums[1])[0]  # Im(sum i w_k c_k e^(...)) = Re(sum w_k c_k e^(...))
@@ -109,7 +116,7 @@ class SpectralHeave:
         t = np.asarray(t, dtype=float)
         p = np.asarray(p, dtype=float)
         w0, dw = 2 * math.pi * p[0], 2 * math.pi * p[1]
-        c = p[2 : 2 + n] + 1j * p[2 + n : 2 + 2 * n]
+        c = p[2 + 2 * n] * (p[2 : 2 + n] + 1j * p[2 + n : 2 + 2 * n])
         w = w0 + dw * np.arange(n)
         z, dz = np.empty(t.size), np.empty(t.size)
         for start, stop in _uniform_stretches(t):
@@ -269,11 +276,12 @@ class JonswapSea(HeaveInput):
         return SpectralHeave(self.n_components)
 
     def parameter_values(self) -> tuple[float, ...]:
-        """``f_0``, ``df``, the real and the imaginary parts of the complex amplitudes."""
+        """``f_0``, ``df``, the real and the imaginary parts of the complex amplitudes, the scale 1."""
         _, freqs, _ = self.wave_components()
         c = self.complex_amplitudes()
         df = freqs[1] - freqs[0] if freqs.size > 1 else self.band[1] - self.band[0]
-        return (float(freqs[0]), float(df)) + tuple(float(v) for v in c.real) + tuple(float(v) for v in c.imag)
+        parts = tuple(float(v) for v in c.real) + tuple(float(v) for v in c.imag)
+        return (float(freqs[0]), float(df)) + parts + (1.0,)
 
     def time_shifted(self, seconds: float) -> JonswapSea:
         """The same sea ``seconds`` later: ``start_time`` advanced."""

@@ -20,7 +20,9 @@ means it did not (the law then releases at ``t_latest``).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -209,6 +211,23 @@ def calm_measure(law: Any, motion: Motion, t_arm: float, t_latest: float) -> tup
     return t[decisions], rate
 
 
+@functools.lru_cache(maxsize=512)
+def _calm_measure_cached(
+    motion: Motion, t_arm: float, t_latest: float, interval: float, order: int, memory: float, horizon: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`calm_measure` by its numbers: the same for every threshold (an optimiser's differences)."""
+    law = _ForecastNumbers(interval, order, memory, horizon)
+    return calm_measure(law, motion, t_arm, t_latest)
+
+
+@dataclass(frozen=True)
+class _ForecastNumbers:
+    forecast_interval: float
+    forecast_order: int
+    memory: float
+    forecast_horizon: float
+
+
 @register_trigger("forecast")
 def forecast_calm(law: Any, motion: Motion, t_arm: float, t_latest: float) -> float | None:
     """The first decision after arming at which the predicted heave rate stays below ``forecast_rate``.
@@ -219,7 +238,12 @@ def forecast_calm(law: Any, motion: Motion, t_arm: float, t_latest: float) -> fl
     that the instant is continuous in the threshold and never earlier than
     the last sample it read.
     """
-    times, measure = calm_measure(law, motion, t_arm, t_latest)
+    times, measure = _calm_measure_cached(
+        motion, t_arm, t_latest, law.forecast_interval, int(law.forecast_order), law.memory, law.forecast_horizon
+    )
+    width = float(getattr(law, "trigger_width", 0.0))
+    if width > 0:
+        return _smoothed_instant(times, measure, law.forecast_rate, law.forecast_interval, width, t_latest)
     below = np.flatnonzero(measure <= law.forecast_rate)
     if not below.size:
         return None
@@ -228,3 +252,26 @@ def forecast_calm(law: Any, motion: Motion, t_arm: float, t_latest: float) -> fl
         return t_arm
     frac = (measure[k - 1] - law.forecast_rate) / (measure[k - 1] - measure[k])
     return float(min(times[k] + frac * law.forecast_interval, t_latest))
+
+
+def _smoothed_instant(
+    times: np.ndarray, measure: np.ndarray, threshold: float, interval: float, width: float, t_latest: float
+) -> float:
+    """The forecast's release instant with a logistic switch of ``width`` at ``threshold``: smooth in both.
+
+    Decision ``k`` fires with weight ``s_k = 1 / (1 + exp((m_k - threshold) / width))`` if none before it
+    did; the instant is the weighted mean of each decision's exact instant (interpolated as the exact
+    trigger does) and of ``t_latest`` for none. It tends to the exact trigger as ``width -> 0``; the
+    decisions after the exact one weigh ``prod (1 - s_j)``, vanishing with the width, so the smoothed
+    instant reads a little of the future: it is for the optimiser's gradients, never for a reported landing.
+    """
+    s = 0.5 * (1.0 - np.tanh((measure - threshold) / (2.0 * width)))  # the logistic, overflow-free
+    survive = np.concatenate([[1.0], np.cumprod(1.0 - s)[:-1]])
+    weight = s * survive
+    prev = np.concatenate([[measure[0]], measure[:-1]])
+    gap = prev - measure
+    frac = np.where(gap > 0, np.clip((prev - threshold) / np.where(gap > 0, gap, 1.0), 0.0, 1.0), 0.0)
+    frac[0] = 0.0
+    instants = np.minimum(times + frac * interval, t_latest)
+    none = max(0.0, 1.0 - float(np.sum(weight)))
+    return float(np.sum(weight * instants) + none * t_latest)

@@ -138,6 +138,7 @@ def hybrid_functions(structure: ModelStructure) -> HybridFunctions:
         extension_force=lam[2:4],
         platform_force=lam[0:2],
         gap=phi[0:2],
+        closing_speed=[qd[2], qd[3]],  # the plungers' positions, down positive: closing at their speed
         attach_velocity=attach_v,
         rope_tension=F_r,
         rope_elongation=e,
