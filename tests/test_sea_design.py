@@ -20,6 +20,7 @@ from isolator_opt.design.optimizer import solve_design
 from isolator_opt.design.sea import discard_count, scenario_problems, sea_rule, solve_sea_design
 from isolator_opt.design.space import design_space, prepare
 from isolator_opt.errors import ProblemError
+from isolator_opt.studies.operability import design_overrides
 from isolator_opt.studies.sweep import process_pool
 
 LINEAR = ["isolator.damping_law=linear", "isolator.stiffness=3.275e6", "isolator.damping=3.767e5"]
@@ -103,27 +104,28 @@ def test_a_parallel_solve_takes_the_same_iterates_as_a_serial_one() -> None:
 # ------------------------------------------------------------------ an unreachable target
 @pytest.mark.slow
 def test_a_target_no_isolator_reaches_is_reported_not_accepted(tmp_path, capsys) -> None:
-    # Hs 3 m, Tp 8 s: realisation 1 touches down at 0.84 m/s (the limit 0.5), which no K or C changes
-    # (the winch and the heave set it). The design must end not converged, say so, and exit non-zero.
+    # Hs 3 m, Tp 8 s: half the landings touch down faster than 0.5 m/s, which no K or C changes (the winch
+    # and the heave set it). The isolator-only design must end not converged, name the touchdown speed,
+    # and exit non-zero.
     from isolator_opt.cli import main
     from isolator_opt.cli.common import EXIT_SOLVER_FAILED
 
     out = tmp_path / "o.json"
     code = main(
         [
-            "optimize", "seastate", "--workers", "1", "--no-hybrid", "--json", str(out),
+            "optimize", "seastate", "--workers", "2", "--no-hybrid", "--json", str(out),
             "--set", "optimize.kind=robust_sea", "--set", "optimize.scenario_seeds=2", "--set", "sea.hs=3.0",
             "--set", "optimize.exchange_rounds=1", "--set", "optimize.verify_realisations=0",
-            "--set", "operability.max_landings=20",
+            "--set", "optimize.smoothing_factors=[1.0]", "--set", "operability.max_landings=40",
             *[arg for pair in (("--set", s) for s in LINEAR) for arg in pair],
         ]
     )  # fmt: skip
     assert code == EXIT_SOLVER_FAILED
     result = json.loads(out.read_text())
-    assert result["converged"] is False
+    assert result["converged"] is False and result["constraints_ok"] is False
     law = result["laws"][0]
-    assert "no design within the bounds" in law["reason"] and "1" in law["reason"]
-    assert law["rounds"][0]["holdout"] is None  # never judged as if it were a design
+    assert "rejected" in law["reason"] and "touchdown_speed" in law["reason"]
+    assert law["holdout"]["decision"] == "rejected"
     assert "NOT accepted" in capsys.readouterr().err
 
 
@@ -187,3 +189,22 @@ def test_the_largest_hs_is_a_true_boundary(max_hs_design) -> None:
     assert not _rule_on_fresh_landings(problem, 1.05 * hs, first).accepted
     # and the optimiser's own Hs is not above what the held-out landings allow by more than its steps
     assert max_hs_design.problem.sea.hs == pytest.approx(hs)
+
+
+def test_a_designed_landing_law_feeds_operability_design() -> None:
+    # what optimize writes for a law designed for the sea, read back by operability --design
+    from isolator_opt.design.sea import design_dict
+
+    problem = load_problem("robust_sea")
+    space = design_space(problem, "linear", "x")
+    w = space.initial.copy()
+    w[space.names.index("payout.release_velocity")] *= 0.8
+    designed = space.problem(prepare(problem, space), w)
+    written = json.loads(json.dumps(design_dict(space, w, designed)))
+    assert written["payout_law"]["release_velocity"] == pytest.approx(0.8 * problem.payout.release_velocity)
+    # operability starts from the problem the design was made on (its platform and run): the whole law
+    # comes with the design, the kind included
+    plain = load_problem("hold_release")
+    read = plain.replace(**design_overrides(written))
+    assert read.payout == designed.payout
+    assert read.isolator.stiffness == pytest.approx(designed.isolator.stiffness)

@@ -66,7 +66,14 @@ def run_sea_design_benchmark(
 ) -> dict[str, Any]:
     """Time the robust sizing serial and on ``workers`` processes, SLSQP against IPOPT, and a max-Hs study."""
     sizing = problem.replace(
-        optimize={"kind": "robust_sea", "design_isolator": True, "law_bounds": (), "damping_laws": ("linear",)},
+        optimize={
+            "kind": "robust_sea",
+            "design_isolator": True,
+            "law_bounds": (),
+            "damping_laws": ("linear",),
+            "smoothing_factors": (1.0,),  # as the shipped sea problems (robust_sea.toml says why)
+            "scenario_seeds": scenarios,
+        },
         isolator={"damping_law": "linear"},
     )
     serial, t_serial = _solve(sizing, scenarios, None)

@@ -266,6 +266,17 @@ def _at_sea(problem: Problem) -> bool:
     return problem.optimize.kind in SEA_DESIGN_KINDS
 
 
+def _touchdown_designed(problem: Problem) -> bool:
+    """At sea, with a variable that sets the touchdown speed: the payout (a law's field, the feedback) or the Hs.
+
+    K and C act only after contact: an isolator-only design cannot hold a realisation whose touchdown
+    is too fast, or whose rope goes slack or snaps before it (an NLP with them stalled for minutes on
+    such realisations), so these are left to the held-out verdict there.
+    """
+    o = problem.optimize
+    return _at_sea(problem) and (o.kind == "max_hs" or bool(o.law_bounds) or o.heave_feedback)
+
+
 def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, np.ndarray]) -> int:
     """From ``touchdown_lead`` before the first touchdown when only the isolators are designed, else from 0.
 
@@ -490,6 +501,23 @@ def _near_upper(width: float) -> Callable[[np.ndarray, float, float], np.ndarray
     return select
 
 
+def _peaks_near_upper(width: float) -> Callable[[np.ndarray, float, float], np.ndarray]:
+    """The local maxima (a plateau's first sample) within ``width`` of the upper bound, and the last sample."""
+
+    def select(seg: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        out = np.zeros(seg.size, dtype=bool)
+        if seg.size < 3:
+            return seg >= hi - width
+        rise = np.diff(seg)
+        peak = np.zeros(seg.size, dtype=bool)
+        peak[1:-1] = (rise[:-1] > 0) & (rise[1:] <= 0)
+        peak[0], peak[-1] = rise[0] <= 0, rise[-1] >= 0
+        out[:] = peak & (seg >= hi - width)
+        return out
+
+    return select
+
+
 def _everything(seg: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return np.ones(seg.size, dtype=bool)
 
@@ -513,13 +541,27 @@ for _limit in (
     # no end-stop impact: the compression stays below the stroke minus the margin
     Limit(
         name="stroke",
-        applies=_always,
+        applies=lambda problem: not _at_sea(problem),
         output="delta",
         components=(0, 1),
         scale=lambda problem, i: problem.isolator.stroke,
         bounds=lambda problem: (-np.inf, 1.0 - problem.criteria.stroke_margin / problem.isolator.stroke),
         rows=lambda problem, w: w.coarse,
         select=_near_upper(0.2),
+        check=_stroke_check,
+    ),
+    # at sea the same limit with only its local maxima near the bound as rows: a soft isolator's static
+    # compression sits within 0.2 S of the bound for the whole rest after the landing (measured: 10,700
+    # of 10,950 rows over 4 realisations, and IPOPT took 524 iterations)
+    Limit(
+        name="stroke_peaks",
+        applies=_at_sea,
+        output="delta",
+        components=(0, 1),
+        scale=lambda problem, i: problem.isolator.stroke,
+        bounds=lambda problem: (-np.inf, 1.0 - problem.criteria.stroke_margin / problem.isolator.stroke),
+        rows=lambda problem, w: w.coarse,
+        select=_peaks_near_upper(0.2),
         check=_stroke_check,
     ),
     Limit(name="end_stop", applies=_always, check=_endstop_check),
@@ -579,7 +621,7 @@ for _limit in (
     # approach speed of each plunger (physics/outputs.py) on every sample, the criterion on a re-simulation
     Limit(
         name="touchdown_speed",
-        applies=_at_sea,
+        applies=_touchdown_designed,
         output="approach_speed",
         components=(0, 1),
         scale=lambda problem, i: problem.criteria.touchdown_speed,
@@ -593,7 +635,7 @@ for _limit in (
     # the peak tension of the whole run bounds the snaps' peaks) and no slack sling before touchdown
     Limit(
         name="hook_load",
-        applies=_at_sea,
+        applies=_touchdown_designed,
         output="rope_tension",
         scale=_hook_scale,
         bounds=_daf_bounds,
@@ -604,7 +646,7 @@ for _limit in (
     ),
     Limit(
         name="slack_sling",
-        applies=_at_sea,
+        applies=_touchdown_designed,
         output="rope_tension",
         scale=_hook_scale,
         bounds=lambda problem: (problem.criteria.min_tension_share, np.inf),

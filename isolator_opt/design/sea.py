@@ -390,13 +390,17 @@ def solve_sea_design(
             break
         added = [s for s in judged.violators(o.exchange_add) if s not in seeds]
         if not added:
-            reason = f"held-out verdict {judged.decision} with no violator the scenarios lack"
+            reason = f"held-out verdict {judged.decision} ({_broken_text(judged)}) with no violator the scenarios lack"
             break
         record.added = added
         seeds += added
     else:
-        reason = f"held-out verdict still {rounds[-1].holdout.decision if rounds[-1].holdout else 'none'} after " \
-            f"{o.exchange_rounds} solves"  # fmt: skip
+        last = rounds[-1].holdout
+        reason = (
+            f"held-out verdict still {last.decision if last else 'none'}"
+            + (f" ({_broken_text(last)})" if last else "")
+            + f" after {o.exchange_rounds} solves"
+        )
     outcome = SeaDesign(
         law=law, space=space, w=w, problem=space.problem(base, w), rounds=rounds, converged=converged,
         reason=reason, discard_allowed=allowed, discard_guaranteed=guaranteed, solve=solve,
@@ -410,6 +414,18 @@ def solve_sea_design(
             outcome.reason = "the rule still accepted the largest Hs searched (optimize.hs_max)"
     outcome.wall_time_s = time.perf_counter() - start_all
     return outcome
+
+
+def _broken_text(judged: HoldoutJudgement) -> str:
+    """What the held-out landings broke, by criterion: ``touchdown_speed 7, stroke_margin 1 of 40``."""
+    counts: dict[str, int] = {}
+    for broke in judged.breaks:
+        for name in broke:
+            counts[name] = counts.get(name, 0) + 1
+    if not counts:
+        return f"no break in {judged.landings}"
+    parts = ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1]))
+    return f"{parts} of {judged.landings} landings"
 
 
 def _broken_scenarios(solve: SolveResult, retained: list[int]) -> dict[int, float]:
