@@ -613,8 +613,9 @@ def _rule_settings_check(section: Any, fail: Fail) -> None:
     if section.max_landings % section.batch:
         fail(
             "max_landings",
-            f"{section.max_landings} is not a whole number of batches of {section.batch}",
-            f"a multiple of batch, e.g. {section.batch * max(1, round(section.max_landings / section.batch))}",
+            f"{section.max_landings} is not a whole number of batches of {section.batch} (operability.batch)",
+            f"a multiple of operability.batch, e.g. "
+            f"{section.batch * max(1, round(section.max_landings / section.batch))}, or a batch that divides it",
         )
     try:
         make_rule(section.rule, RuleSettings.from_section(section))
