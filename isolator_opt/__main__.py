@@ -1,12 +1,3 @@
 """``python -m isolator_opt``: the same as the ``isolator-opt`` command."""
 
-import signal
-import sys
-
-from .cli import main
-
-code = main()
-# the result is decided and its files written: a Ctrl-C from here on would only kill the interpreter's
-# exit and turn the code into -2 (measured once in CI: reproduce wrote everything, then died of SIGINT)
-signal.signal(signal.SIGINT, signal.SIG_IGN)
-sys.exit(code)
+from .cli import __main__  # noqa: F401  (runs it)

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..config import GRAVITY, Problem
 from ..config.sections import SEA_DESIGN_KINDS
-from ..criteria import replace_or_append
+from ..criteria import dynamic_amplification_limit, replace_or_append, static_hook_load
 from ..solvers.results import CONTACT_FRACTION, SLACK_TENSION_FRACTION, LandingResult
 
 if TYPE_CHECKING:
@@ -277,6 +277,16 @@ def _touchdown_designed(problem: Problem) -> bool:
     return _at_sea(problem) and (o.kind == "max_hs" or bool(o.law_bounds) or o.heave_feedback)
 
 
+def first_touchdown(problem: Problem, values: dict[str, np.ndarray]) -> int:
+    """The first sample with a plunger on the platform (-1: none, or the platform force not computed)."""
+    force = values.get("platform_force")
+    if force is None:
+        return -1
+    weights = np.array(problem.plunger_weights)
+    down = np.any(force > CONTACT_FRACTION * weights[:, None], axis=0)
+    return int(np.argmax(down)) if down.any() else -1
+
+
 def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, np.ndarray]) -> int:
     """From ``touchdown_lead`` before the first touchdown when only the isolators are designed, else from 0.
 
@@ -285,9 +295,8 @@ def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, n
     o = problem.optimize
     if _payout_designed(problem):
         return 0
-    weights = np.array(problem.plunger_weights)
-    down = np.any(values["platform_force"] > CONTACT_FRACTION * weights[:, None], axis=0)
-    first = int(np.argmax(down)) if down.any() else t.size - 1
+    first = first_touchdown(problem, values)
+    first = t.size - 1 if first < 0 else first
     return int(np.searchsorted(t, t[first] - o.touchdown_lead))
 
 
@@ -462,30 +471,22 @@ def _touchdown_check(problem: Problem, result: LandingResult, tol: Tolerances) -
 
 
 def _hook_load_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
-    from ..criteria import dynamic_amplification_limit, static_hook_load
-
     limit = dynamic_amplification_limit(problem)[0]
     value = result.metrics.peak_tension / static_hook_load(problem)
     return [ConstraintCheck.of("hook load (dynamic amplification)", value, limit, "<=", "of the static", 1e-3)]
 
 
 def _slack_sling_check(problem: Problem, result: LandingResult, tol: Tolerances) -> list[ConstraintCheck]:
-    from ..criteria import static_hook_load
-
     limit = problem.criteria.min_tension_share
     value = result.metrics.min_tension_before_landing / static_hook_load(problem)
     return [ConstraintCheck.of("rope tension before touchdown", value, limit, ">=", "of the static", 1e-3)]
 
 
 def _hook_scale(problem: Problem, component: int = 0) -> float:
-    from ..criteria import static_hook_load
-
     return static_hook_load(problem)
 
 
 def _daf_bounds(problem: Problem) -> tuple[float, float]:
-    from ..criteria import dynamic_amplification_limit
-
     return (-np.inf, dynamic_amplification_limit(problem)[0])
 
 
@@ -518,6 +519,23 @@ def _peaks_near_upper(width: float) -> Callable[[np.ndarray, float, float], np.n
     return select
 
 
+def _stroke_limit(
+    name: str, applies: Callable[[Problem], bool], select: Callable[[np.ndarray, float, float], np.ndarray]
+) -> Limit:
+    """No end-stop impact: the compression stays below the stroke minus the margin (rows by ``select``)."""
+    return Limit(
+        name=name,
+        applies=applies,
+        output="delta",
+        components=(0, 1),
+        scale=lambda problem, i: problem.isolator.stroke,
+        bounds=lambda problem: (-np.inf, 1.0 - problem.criteria.stroke_margin / problem.isolator.stroke),
+        rows=lambda problem, w: w.coarse,
+        select=select,
+        check=_stroke_check,
+    )
+
+
 def _everything(seg: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return np.ones(seg.size, dtype=bool)
 
@@ -539,31 +557,11 @@ for _limit in (
     ),
     Limit(name="both_landed", applies=_always, check=_landed_check),
     # no end-stop impact: the compression stays below the stroke minus the margin
-    Limit(
-        name="stroke",
-        applies=lambda problem: not _at_sea(problem),
-        output="delta",
-        components=(0, 1),
-        scale=lambda problem, i: problem.isolator.stroke,
-        bounds=lambda problem: (-np.inf, 1.0 - problem.criteria.stroke_margin / problem.isolator.stroke),
-        rows=lambda problem, w: w.coarse,
-        select=_near_upper(0.2),
-        check=_stroke_check,
-    ),
+    _stroke_limit("stroke", lambda problem: not _at_sea(problem), _near_upper(0.2)),
     # at sea the same limit with only its local maxima near the bound as rows: a soft isolator's static
     # compression sits within 0.2 S of the bound for the whole rest after the landing (measured: 10,700
     # of 10,950 rows over 4 realisations, and IPOPT took 524 iterations)
-    Limit(
-        name="stroke_peaks",
-        applies=_at_sea,
-        output="delta",
-        components=(0, 1),
-        scale=lambda problem, i: problem.isolator.stroke,
-        bounds=lambda problem: (-np.inf, 1.0 - problem.criteria.stroke_margin / problem.isolator.stroke),
-        rows=lambda problem, w: w.coarse,
-        select=_peaks_near_upper(0.2),
-        check=_stroke_check,
-    ),
+    _stroke_limit("stroke_peaks", _at_sea, _peaks_near_upper(0.2)),
     Limit(name="end_stop", applies=_always, check=_endstop_check),
     # at rest on the isolators: corner speeds over the last rest window
     Limit(

@@ -23,9 +23,8 @@ import numpy as np
 from ..config import Problem
 from ..errors import SolverError
 from ..physics.model import OUTPUT_NAMES, ModelStructure, build_model
-from ..solvers.results import CONTACT_FRACTION
 from ..solvers.sensitivity import Directions, SensitivityRun, simulate_sensitivities
-from .catalogue import Limit, Objective, SampleWindows, applicable_limits, objective_for
+from .catalogue import Limit, Objective, SampleWindows, applicable_limits, first_touchdown, objective_for
 from .space import LAW_PREFIX, DesignSpace, time_shifted
 
 NEIGHBOURS = 3
@@ -214,7 +213,7 @@ class LandingEvaluator:
             if coarse[-1] != n - 1:
                 coarse = np.append(coarse, n - 1)
             start = self.objective.window_start(self.problem, t, run.values)
-            windows = SampleWindows(t, start, coarse, _first_touchdown(self.problem, run.values))
+            windows = SampleWindows(t, start, coarse, first_touchdown(self.problem, run.values))
             scenario.blocks = blocks_for(self.problem, k, windows, self.objective)
         self._cache = None
 
@@ -254,16 +253,6 @@ class LandingEvaluator:
         """Largest ``|y|`` over the minimised windows of all scenarios (the NLP's objective at ``w``)."""
         y, _ = self.evaluate(w)
         return sampled_peak(self.blocks(), y)
-
-
-def _first_touchdown(problem: Problem, values: dict[str, np.ndarray]) -> int:
-    """The first sample with a plunger on the platform (-1: none, or the platform force not computed)."""
-    force = values.get("platform_force")
-    if force is None:
-        return -1
-    weights = np.array(problem.plunger_weights)
-    down = np.any(force > CONTACT_FRACTION * weights[:, None], axis=0)
-    return int(np.argmax(down)) if down.any() else -1
 
 
 def _integrate(

@@ -294,23 +294,15 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
             lower.append(lo / v_scale)
             upper.append(hi / v_scale)
             initial.append(v0 / v_scale)
-        if o.heave_feedback:
-            names.append("payout_gain")
-            labels.append("heave_feedback_gain")
-            units.append("-")
-            scales.append(1.0)
-            lower.append(o.feedback_gain_min)
-            upper.append(o.feedback_gain_max)
-            initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
+    if o.heave_feedback and o.kind in ("payout_schedule", "codesign", *SEA_DESIGN_KINDS):
+        names.append("payout_gain")
+        labels.append("heave_feedback_gain")
+        units.append("-")
+        scales.append(1.0)
+        lower.append(o.feedback_gain_min)
+        upper.append(o.feedback_gain_max)
+        initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
     if o.kind in SEA_DESIGN_KINDS:
-        if o.heave_feedback:
-            names.append("payout_gain")
-            labels.append("heave_feedback_gain")
-            units.append("-")
-            scales.append(1.0)
-            lower.append(o.feedback_gain_min)
-            upper.append(o.feedback_gain_max)
-            initial.append(float(np.clip(problem.payout.heave_feedback_gain, o.feedback_gain_min, o.feedback_gain_max)))
         fields = {f.name: f for f in dataclasses.fields(problem.payout)}
         for name, lo, hi in o.law_bounds:
             v0 = float(np.clip(getattr(problem.payout, name), lo, hi))
