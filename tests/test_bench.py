@@ -153,11 +153,21 @@ def test_the_compensator_benchmark_runs_each_kind_on_its_problem_and_judges_the_
     plumbing, the ratios and the verdicts, not the times, are what a test can check)."""
     from types import SimpleNamespace
 
+    import numpy as np
+
     from isolator_opt.bench import compensators
 
     seen = []
-    seconds = {"none": 1.0, "passive": 4.0, "active": 1.2}
-    steps = {"none": 100, "passive": 500, "active": 90}
+    seconds = {"none": 1.0, "passive": 4.0, "active": 1.2, "passive_active": 1.4}
+    steps = {"none": 100, "passive": 500, "active": 90, "passive_active": 120}
+    # platform force in plunger weights: none lands once per plunger; passive touches, leaves and lands again
+    # on plunger 0 and starts on the platform with plunger 1 (a closure at the first sample counts)
+    forces = {
+        "none": [[0, 0, 0.6, 1.0], [0, 0, 0.2, 1.0]],
+        "passive": [[0, 0.6, 0, 1.0], [0.6, 0.6, 0.6, 1.0]],
+        "active": [[0, 0, 0, 1.0], [0, 0, 0, 1.0]],
+        "passive_active": [[0, 0.4, 0, 1.0], [0, 0, 0, 0]],  # below half the weight (CONTACT_FRACTION): no contact
+    }
     clock = [0.0]
 
     def timed_simulate(problem):
@@ -165,7 +175,8 @@ def test_the_compensator_benchmark_runs_each_kind_on_its_problem_and_judges_the_
         kind = problem.compensator.kind
         seen.append(kind)
         clock[0] += seconds[kind]
-        return SimpleNamespace(solver={"steps": steps[kind]})
+        force = np.array(forces[kind]) * np.array(problem.plunger_weights)[:, None]
+        return SimpleNamespace(solver={"steps": steps[kind]}, outputs={"platform_force": force})
 
     def fake_counter():
         return clock[0]
@@ -173,10 +184,13 @@ def test_the_compensator_benchmark_runs_each_kind_on_its_problem_and_judges_the_
     monkeypatch.setattr(compensators, "simulate", timed_simulate)
     monkeypatch.setattr(compensators, "perf_counter", fake_counter)
     report = compensators.run_compensator_benchmark(repeats=3, problems=("paper",))
-    assert seen == ["none"] * 4 + ["passive"] * 4 + ["active"] * 4  # a warm-up and 3 timed runs each
+    # a warm-up and 3 timed runs each
+    assert seen == ["none"] * 4 + ["passive"] * 4 + ["active"] * 4 + ["passive_active"] * 4
     rows = {r["compensator"]: r for r in report["rows"]}
     assert rows["passive"]["ratio"] == pytest.approx(4.0) and rows["passive"]["met"] is False
     assert rows["active"]["ratio"] == pytest.approx(1.2) and rows["active"]["met"] is True
+    assert rows["passive_active"]["ratio"] == pytest.approx(1.4) and rows["passive_active"]["met"] is True
     assert rows["none"]["met"] is None and rows["passive"]["steps"] == 500
+    assert [rows[k]["closures"] for k in ("none", "passive", "active", "passive_active")] == [2, 3, 2, 1]
     text = compensators.format_compensator_benchmark(report)
     assert "at most 1.5x NOT met" in text and "at most 1.5x met" in text

@@ -146,3 +146,31 @@ def test_the_optimiser_keeps_a_gas_spring_s_stiffness_within_what_its_law_accept
     moving = problem.replace(optimize={"isolator_law_bounds": (("precharge_force", 2e6, 3e6),)})
     space = design_space(moving, "hydropneumatic")
     assert space.upper[k] * space.scales[k] == pytest.approx(1.4 * 2e6 / 1.1)
+
+
+def test_a_compensator_designed_at_sea_answers_for_the_touchdown_and_the_whole_run() -> None:
+    """A compensator acts on the hanging load: designed at sea, the touchdown speed, hook load and slack-sling
+    limits apply (as for a payout law's numbers) and the objective reads the whole run, where the isolators
+    alone are held from just before their first touchdown on and leave the touchdown to the held-out verdict."""
+    from isolator_opt.design.catalogue import objective_for
+
+    touchdown = {"touchdown_speed", "hook_load", "slack_sling"}
+    isolators_only = load_problem("robust_sea", ["optimize.law_bounds={}"])
+    designed = isolators_only.replace(
+        compensator={"kind": "active"}, optimize={"compensator_bounds": (("gain", 0.5, 1.3),)}
+    )
+    assert not touchdown & {limit.name for limit in applicable_limits(isolators_only)}
+    assert touchdown <= {limit.name for limit in applicable_limits(designed)}
+    # the winch's own limits stay with a designed payout
+    assert "winch_speed" not in {limit.name for limit in applicable_limits(designed)}
+    objective = objective_for(designed)
+    assert objective.description(designed) == "peak |a_G| over the whole run"
+    assert objective.description(isolators_only) == "peak |a_G| from the first touchdown on"
+    t = np.linspace(0.0, 60.0, 601)
+    force = np.zeros((2, t.size))
+    force[:, 300:] = 1e6  # down at 30 s
+    values = {"platform_force": force}
+    assert objective.window_start(designed, t, values) == 0
+    assert objective.window_start(isolators_only, t, values) == np.searchsorted(
+        t, 30.0 - isolators_only.optimize.touchdown_lead
+    )

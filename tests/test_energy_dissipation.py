@@ -34,6 +34,8 @@ CASES = {
     "constant force": {
         "isolator": {"damping_law": "constant_force", "damping": 1.2e6, "stiffness": 1.8e6},
     },
+    # a law with a state: the compressed oil's energy is potential, the orifice's flow times pressure the loss
+    "compressible orifice": {"isolator": {"damping_law": "compressible_orifice", "damping": 4.8e-4}},
     "passive compensator": {"compensator": {"kind": "passive"}},
     "active compensator": {"compensator": {"kind": "active"}},
     "passive and active together": {"compensator": {"kind": "passive_active"}},

@@ -221,7 +221,9 @@ def test_bad_list_values(tmp_path):
 def test_unknown_damping_law(tmp_path):
     err = load_error(tmp_path, '[isolator]\ndamping_law = "cubic"\n')
     assert err.key == "isolator.damping_law"
-    laws = "'linear', 'quadratic', 'orifice', 'linear_check', 'constant_force', 'hydropneumatic'"
+    laws = (
+        "'linear', 'quadratic', 'orifice', 'linear_check', 'constant_force', 'hydropneumatic', 'compressible_orifice'"
+    )
     assert f"isolator.damping_law: must be one of {laws}, got 'cubic'" in str(err)
 
 

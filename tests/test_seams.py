@@ -1,7 +1,7 @@
 """The seams the next features plug into, each used from this file alone (nothing in the package edited).
 
 1. a crane-tip heave input: a new ``sea.kind`` with its own structure;
-2. an isolator law with an extra parameter;
+2. an isolator law with an extra parameter, and one with a state of its own;
 3. a limit and an objective of the design problem;
 4. a sweep executor (and threads as workers);
 5. an acceptance rule of sea states;
@@ -35,7 +35,7 @@ from isolator_opt.fields import spec
 from isolator_opt.physics import inputs, laws
 from isolator_opt.physics.compensators import COMPENSATOR_KINDS, CompensatorInput
 from isolator_opt.physics.inputs import HeaveInput, SinusoidSea
-from isolator_opt.physics.laws import IsolatorLaw, LawParameter
+from isolator_opt.physics.laws import IsolatorLaw, LawParameter, LawState
 from isolator_opt.physics.model import ModelStructure, build_model
 from isolator_opt.physics.smoothing import smooth_max0
 from isolator_opt.solvers.hybrid import simulate_hybrid
@@ -221,6 +221,71 @@ def test_a_law_with_its_valve_never_opening_is_the_linear_law(paper, relief_law)
     # so IDAS takes other steps; at reltol 1e-9 the two agree to 1e-6 (measured at 1e-6: 6e-6 on a stroke)
     assert b.peak_accel == pytest.approx(a.peak_accel, rel=1e-6)
     assert b.max_stroke == pytest.approx(a.max_stroke, rel=1e-6)
+
+
+# a law with a state: a Maxwell damper, the linear damper C in series with a spring k_m; its branch force f
+# (in kN) is the state, f' = k_m (v - f / C), stored energy f^2 / (2 k_m). As k_m grows it is the linear law.
+
+
+def _maxwell_force(delta: Any, rate: Any, states: Any, stiffness: Any, damping: Any, width: Any, params: Any) -> Any:
+    return stiffness * delta + 1e3 * states[0]
+
+
+def _maxwell_rates(delta: Any, rate: Any, states: Any, stiffness: Any, damping: Any, width: Any, params: Any) -> list:
+    return [params["series_stiffness"] * (rate - 1e3 * states[0] / damping) / 1e3]
+
+
+MAXWELL = IsolatorLaw(
+    name="maxwell",
+    damping_unit="N s/m",
+    damping_bounds=(2e4, 3e7),
+    force=lambda delta, rate, k, c, w, one_way, params: k * delta + c * rate,  # the limit k_m -> infinity
+    doc="linear damper in series with a spring",
+    parameters=(LawParameter("series_stiffness", "N/m", "the damper's series spring k_m", 1e8),),
+    hybrid=False,
+    states=(LawState("branch_force", "kN", "the damper branch's force", 1e3),),
+    state_force=_maxwell_force,
+    state_rates=_maxwell_rates,
+    state_energy=lambda states, params: (1e3 * states[0]) ** 2 / (2 * params["series_stiffness"]),
+    one_way=False,
+)
+
+
+@pytest.fixture
+def maxwell_law(monkeypatch):
+    monkeypatch.setitem(laws.ISOLATOR_LAWS, "maxwell", MAXWELL)
+    return MAXWELL
+
+
+def test_a_law_with_a_state_plugs_in(paper, maxwell_law) -> None:
+    linear = paper.replace(isolator={"damping_law": "linear", "damping": 3.4e5}, solver=TIGHT)
+    soft = linear.replace(
+        isolator={"damping_law": "maxwell", "law_parameters": (("series_stiffness", 2e6),)}, solver={"jit": False}
+    )
+    structure = ModelStructure.from_problem(soft)
+    assert structure.law_states == 2 and build_model(structure).dae["x"].numel() == 10
+    # its states with a compensator's: the device's first, the law's, the platform's constant last
+    with_phc = ModelStructure.from_problem(soft.replace(compensator={"kind": "passive"}))
+    assert with_phc.compensator_slice == slice(8, 10) and with_phc.law_slice(1) == slice(11, 12)
+    assert build_model(with_phc).dae["x"].numel() == 13
+    # a series spring of 2e6 N/m (the plain spring's order) takes force off the touchdown; the branch's
+    # energy is potential and its loss the damper's alone: the landing balances to 1 % of its losses
+    a = simulate(soft, outputs="all")
+    imbalance, dissipated = dissipative_imbalance(a)
+    assert imbalance < 0.01 * dissipated
+    assert np.min(a.outputs["dissipated_power"]) > -1e-6 * np.max(a.outputs["dissipated_power"])
+    b = simulate(linear)
+    # measured: 0.754 against 0.819 m/s2
+    assert a.metrics.peak_abs_accel_landing < 0.95 * b.metrics.peak_abs_accel_landing
+    # as k_m grows, the linear law
+    stiff = soft.replace(isolator={"law_parameters": (("series_stiffness", 1e12),)}, solver=TIGHT | {"jit": False})
+    c = simulate(stiff).metrics
+    assert c.peak_abs_accel_landing == pytest.approx(b.metrics.peak_abs_accel_landing, rel=1e-3)
+    assert c.max_stroke == pytest.approx(b.metrics.max_stroke, rel=1e-4)
+    with pytest.raises(ProblemError, match="no law's states"):
+        simulate_hybrid(soft)
+    with pytest.raises(ProblemError, match="the maxwell law has no one-way damper"):
+        soft.replace(isolator={"one_way_damper": True})
 
 
 # --------------------------------------------------------------------------- 3. a limit and an objective

@@ -58,7 +58,7 @@ def register_bench(sub: argparse._SubParsersAction) -> None:
     p_bench.add_argument(
         "--compensators",
         action="store_true",
-        help="a landing with the passive and the active heave compensator against one without (paper, seastate)",
+        help="a landing with each heave compensator (passive, active, both) against one without (paper, seastate)",
     )
     p_bench.add_argument("--json", metavar="PATH")
     p_bench.set_defaults(func=_cmd_bench)

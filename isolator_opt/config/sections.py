@@ -136,6 +136,9 @@ class Isolator(Section):
             problem = law.check(self.stiffness, self.stroke, self.law_parameter_values())
             if problem is not None:
                 fail("law_parameters", problem, f"numbers the {law.name} law accepts")
+        if self.one_way_damper and not law.one_way:
+            one_way = ", ".join(name for name, entry in ISOLATOR_LAWS.items() if entry.one_way)
+            fail("one_way_damper", f"the {law.name} law has no one-way damper", f"false, or a law of {one_way}")
 
 
 @dataclass(frozen=True)

@@ -256,6 +256,16 @@ def _payout_designed(problem: Problem) -> bool:
     return o.kind != "size_isolator"
 
 
+def _device_designed(problem: Problem) -> bool:
+    """A compensator's numbers are variables (``optimize.compensator_bounds``): it acts from the start on."""
+    return bool(problem.optimize.compensator_bounds)
+
+
+def _whole_run(problem: Problem) -> bool:
+    """The design acts before the first touchdown (the payout or a compensator): the peak of the whole run counts."""
+    return _payout_designed(problem) or _device_designed(problem)
+
+
 def _scheduled(problem: Problem) -> bool:
     """A payout schedule is designed (its landing horizon applies: the schedule decides when it lands)."""
     return problem.optimize.kind in ("payout_schedule", "codesign")
@@ -267,14 +277,17 @@ def _at_sea(problem: Problem) -> bool:
 
 
 def _touchdown_designed(problem: Problem) -> bool:
-    """At sea, with a variable that sets the touchdown speed: the payout (a law's field, the feedback) or the Hs.
+    """At sea, with a variable that sets the touchdown speed: the payout (a law's field, the feedback), a
+    compensator's number or the Hs.
 
     K and C act only after contact: an isolator-only design cannot hold a realisation whose touchdown
     is too fast, or whose rope goes slack or snaps before it (an NLP with them stalled for minutes on
     such realisations), so these are left to the held-out verdict there.
     """
     o = problem.optimize
-    return _at_sea(problem) and (o.kind == "max_hs" or bool(o.law_bounds) or o.heave_feedback)
+    return _at_sea(problem) and (
+        o.kind == "max_hs" or bool(o.law_bounds) or o.heave_feedback or _device_designed(problem)
+    )
 
 
 def first_touchdown(problem: Problem, values: dict[str, np.ndarray]) -> int:
@@ -290,10 +303,10 @@ def first_touchdown(problem: Problem, values: dict[str, np.ndarray]) -> int:
 def _first_touchdown_window(problem: Problem, t: np.ndarray, values: dict[str, np.ndarray]) -> int:
     """From ``touchdown_lead`` before the first touchdown when only the isolators are designed, else from 0.
 
-    The start transient does not depend on the isolators; the payout acts on it.
+    The start transient does not depend on the isolators; the payout and a compensator act on it.
     """
     o = problem.optimize
-    if _payout_designed(problem):
+    if _whole_run(problem):
         return 0
     first = first_touchdown(problem, values)
     first = t.size - 1 if first < 0 else first
@@ -309,12 +322,10 @@ PEAK_ACCEL = register_objective(
         upper_bound=lambda problem: problem.criteria.equipment_acceleration / GRAVITY,
         window_start=_first_touchdown_window,
         value=lambda problem, result: (
-            result.metrics.peak_abs_accel_landing if not _payout_designed(problem) else result.metrics.peak_abs_accel
+            result.metrics.peak_abs_accel_landing if not _whole_run(problem) else result.metrics.peak_abs_accel
         ),
         description=lambda problem: (
-            "peak |a_G| from the first touchdown on"
-            if not _payout_designed(problem)
-            else "peak |a_G| over the whole run"
+            "peak |a_G| from the first touchdown on" if not _whole_run(problem) else "peak |a_G| over the whole run"
         ),
         unit="m/s2",
         window_outputs=("platform_force",),

@@ -118,9 +118,7 @@ class DesignSpace:
             isolator["stiffness"] = values["K"]
         if "C" in values:
             isolator["damping"] = values["C"]
-        moved_law = {
-            n.removeprefix(ISOLATOR_LAW_PREFIX): v for n, v in values.items() if n.startswith(ISOLATOR_LAW_PREFIX)
-        }
+        moved_law = _prefixed(values, ISOLATOR_LAW_PREFIX)
         if moved_law:
             isolator["law_parameters"] = tuple({**dict(self.law_parameters), **moved_law}.items())
         changes: dict[str, dict[str, Any]] = {"isolator": isolator}
@@ -129,7 +127,7 @@ class DesignSpace:
             changes["payout"] = {"kind": "schedule", "times": self.payout_times, "velocities": velocities}
         if "payout_gain" in values:
             changes.setdefault("payout", {})["heave_feedback_gain"] = values["payout_gain"]
-        law = {n.removeprefix(LAW_PREFIX): v for n, v in values.items() if n.startswith(LAW_PREFIX)}
+        law = _prefixed(values, LAW_PREFIX)
         if law:
             changes.setdefault("payout", {}).update(law)
         if "heave_scale" in values:
@@ -153,14 +151,12 @@ class DesignSpace:
             out["payout_velocities_m_per_s"] = [values[f"payout_v{k}"] for k in range(len(self.payout_times))]
         if "payout_gain" in values:
             out["heave_feedback_gain"] = values["payout_gain"]
-        law = {n.removeprefix(LAW_PREFIX): v for n, v in values.items() if n.startswith(LAW_PREFIX)}
+        law = _prefixed(values, LAW_PREFIX)
         if law:
             out["payout_law"] = law
         if "heave_scale" in values:
             out["hs_m"] = float(self.hs_reference * values["heave_scale"])  # type: ignore[operator]
-        moved_law = {
-            n.removeprefix(ISOLATOR_LAW_PREFIX): v for n, v in values.items() if n.startswith(ISOLATOR_LAW_PREFIX)
-        }
+        moved_law = _prefixed(values, ISOLATOR_LAW_PREFIX)
         if moved_law:
             out["law_parameters"] = {**dict(self.law_parameters), **{k: float(v) for k, v in moved_law.items()}}
         if self.compensator_fields:
@@ -168,6 +164,11 @@ class DesignSpace:
             section.update({field: float(values[name]) for name, field in self.compensator_fields})
             out["compensator"] = section
         return out
+
+
+def _prefixed(values: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """The entries of ``values`` whose names start with ``prefix``, by their names without it."""
+    return {n.removeprefix(prefix): v for n, v in values.items() if n.startswith(prefix)}
 
 
 HS_SCALE = 3.0
@@ -236,14 +237,19 @@ def _check_compensator_bounds(source: str, problem: Problem) -> None:
             )  # fmt: skip
 
 
+def _law_values(problem: Problem, law: str) -> dict[str, float]:
+    """``law``'s parameters: the problem's where it is the problem's law, else the law's defaults."""
+    given = dict(problem.isolator.law_parameters) if problem.isolator.damping_law == law else {}
+    return {q.name: float(given.get(q.name, q.default)) for q in ISOLATOR_LAWS[law].parameters}
+
+
 def _stiffness_cap(problem: Problem, law: str) -> float:
     """N/m: ``optimize.stiffness_max``, or less where the law accepts no stiffer K (at its parameters' least
     values where they are variables too: a cap that holds over their whole box)."""
     o, entry = problem.optimize, ISOLATOR_LAWS[law]
     if entry.stiffness_cap is None:
         return o.stiffness_max
-    given = dict(problem.isolator.law_parameters) if problem.isolator.damping_law == law else {}
-    params = {q.name: float(given.get(q.name, q.default)) for q in entry.parameters}
+    params = _law_values(problem, law)
     params.update({name: lo for name, lo, _ in o.isolator_law_bounds if name in params})
     cap = entry.stiffness_cap(problem.isolator.stroke, params)
     if cap <= o.stiffness_min:
@@ -414,10 +420,10 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
     if o.isolator_law_bounds:
         _check_law_bounds(source, problem, law)
         entry = ISOLATOR_LAWS[law]
-        given = dict(problem.isolator.law_parameters) if problem.isolator.damping_law == law else {}
+        given = _law_values(problem, law)
         for name, lo, hi in o.isolator_law_bounds:
             q = entry.parameter(name)
-            v0 = float(np.clip(given.get(name, q.default), lo, hi))
+            v0 = float(np.clip(given[name], lo, hi))
             scale = max(abs(v0), 0.5 * (hi - lo))
             names.append(ISOLATOR_LAW_PREFIX + name)
             labels.append(f"isolator.law_parameters.{name}")
@@ -455,16 +461,7 @@ def design_space(problem: Problem, law: str, source: str = "<problem>") -> Desig
         fixed=tuple(fixed),
         hs_reference=hs_reference,
         compensator_fields=tuple(compensator_fields),
-        law_parameters=(
-            tuple(
-                (q.name, float(dict(problem.isolator.law_parameters).get(q.name, q.default)))
-                for q in ISOLATOR_LAWS[law].parameters
-            )
-            if o.isolator_law_bounds and problem.isolator.damping_law == law
-            else tuple((q.name, q.default) for q in ISOLATOR_LAWS[law].parameters)
-            if o.isolator_law_bounds
-            else ()
-        ),
+        law_parameters=tuple(_law_values(problem, law).items()) if o.isolator_law_bounds else (),
         compensator_section=(
             (("kind", comp.kind), *((f.name, getattr(comp, f.name)) for f in dataclasses.fields(comp)))
             if compensator_fields

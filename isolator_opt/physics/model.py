@@ -8,7 +8,9 @@ Bodies and coordinates (``docs/model.md``; z positive down, SI)::
                                  platform (m); the plunger position is z_platform - g_i
                                  (the gap, not the position, is the state, so that IDAS's
                                  relative error test resolves a loaded contact's 1e-8 m gap)
-    x = [q, dq/dt]               8 differential states
+    x = [q, dq/dt, ...]          8 differential states, then a compensator's (its device states), the
+                                 damping law's own (a law with states: isolator B's, then C's) and, with a
+                                 compensator, the platform's constant shift (the last)
     z = [lam_B, lam_C]           2 algebraic platform contact forces, dimensionless:
                                  lam_i = platform force / (m_i g)
 
@@ -185,9 +187,25 @@ class ModelStructure:
         return bool(self.compensator.state_names)
 
     @property
+    def law_states(self) -> int:
+        """The damping law's own states, for both isolators (B's first)."""
+        return 2 * len(ISOLATOR_LAWS[self.damping_law].states)
+
+    @property
     def device_states(self) -> int:
-        """The states after the model's eight: the compensator's, then the platform's shift (if any)."""
-        return len(self.compensator.state_names) + int(self.platform_state)
+        """The states after the model's eight: the compensator's, the law's, then the platform's shift (if any)."""
+        return len(self.compensator.state_names) + self.law_states + int(self.platform_state)
+
+    @property
+    def compensator_slice(self) -> slice:
+        """The compensator's states within the state vector."""
+        return slice(8, 8 + len(self.compensator.state_names))
+
+    def law_slice(self, isolator: int) -> slice:
+        """Isolator ``isolator``'s (0: B, 1: C) law states within the state vector."""
+        n = len(ISOLATOR_LAWS[self.damping_law].states)
+        start = 8 + len(self.compensator.state_names) + isolator * n
+        return slice(start, start + n)
 
     @classmethod
     def from_problem(cls, problem: Problem) -> ModelStructure:
@@ -377,7 +395,7 @@ def _inputs(structure: ModelStructure, sym: _Symbols, heave: tuple[Any, Any] | N
     zf, dzf = heave if heave is not None else structure.heave.expressions(sym.t, sym.params.heave)[:2]
     zf0, _, _ = structure.heave.expressions(0.0, sym.params.heave)
     s, v_winch = structure.payout.expressions(sym.t, sym.params.payout, (zf - zf0, dzf))
-    s_c, v_c = structure.compensator.payout_offset(sym.params.compensator, sym.x[8:])
+    s_c, v_c = structure.compensator.payout_offset(sym.params.compensator, sym.x[structure.compensator_slice])
     s, v = s + s_c, v_winch + v_c
     K_r, dK_r, K_r0 = rope_stiffness(structure.length_dependent_stiffness, sym.P, s, v)
     return _Inputs(zf, dzf, zf0, s, v, v_winch, K_r, dK_r, K_r0)
@@ -462,7 +480,9 @@ def _initial_state(
     device0, F_r0, rest = structure.compensator.initial(sym.params.compensator, P, hanging, ctx0)
     e0 = smooth_max0_inverse(F_r0, K_r0 * P["w_r"]) / K_r0
     platform0 = [0] if structure.platform_state else []
-    x0 = ca.vertcat(0, P["theta0"], gaps0[0], gaps0[1], 0, 0, 0, 0, *device0, *platform0)
+    # a law's states are 0 at rest (LawState)
+    law0 = [0] * structure.law_states
+    x0 = ca.vertcat(0, P["theta0"], gaps0[0], gaps0[1], 0, 0, 0, 0, *device0, *law0, *platform0)
     z0 = ca.vertcat(lam0[0] / weight[0], lam0[1] / weight[1])
     return x0, z0, e0, rest
 
@@ -477,7 +497,7 @@ def _forces(
     linearising: bool = False,
 ) -> _Forces:
     P, x, z = sym.P, sym.x, sym.z
-    q, qd, xd = x[:4], x[4:8], x[8:]
+    q, qd, xd = x[:4], x[4:8], x[structure.compensator_slice]
     zB, zC = geometry.attach
     vB, vC = ca.jtimes(zB, q, qd), ca.jtimes(zC, q, qd)
     # the platform's shift for a compensated steady start (build_model): a constant state, the last
@@ -507,10 +527,17 @@ def _forces(
     delta = [attach[i] - plunger[i] for i in range(2)]
     ddelta = [attach_v[i] - plunger_v[i] for i in range(2)]
     law = ISOLATOR_LAWS[structure.damping_law]
-    F_iso = [
-        law.force(delta[i], ddelta[i], P["K"], P["C"], P["w_v"], structure.one_way_damper, sym.params.law)
-        for i in range(2)
-    ]
+    if law.states:
+        assert law.state_force is not None  # register_law
+        F_iso = [
+            law.state_force(delta[i], ddelta[i], x[structure.law_slice(i)], P["K"], P["C"], P["w_v"], sym.params.law)
+            for i in range(2)
+        ]
+    else:
+        F_iso = [
+            law.force(delta[i], ddelta[i], P["K"], P["C"], P["w_v"], structure.one_way_damper, sym.params.law)
+            for i in range(2)
+        ]
     F_es = [one_sided_kelvin_voigt(delta[i] - P["S"], ddelta[i], P["k_es"], P["c_es"], P["w_es"]) for i in range(2)]
     # extension stop: a bumper that the plunger hangs on (penetration -delta); it pulls the plunger up
     mu = [one_sided_kelvin_voigt(-delta[i], -ddelta[i], P["k_ex"], P["c_ex"], P["w_es"]) for i in range(2)]
@@ -532,9 +559,9 @@ def _equations(structure: ModelStructure, sym: _Symbols, forces: _Forces) -> tup
     N, lam = forces.N, forces.lam
     acc_gap = -ca.vertcat((m2 * g + N[0] - lam[0]) / m2, (m3 * g + N[1] - lam[1]) / m3)
     qdd = ca.vertcat(acc_body, acc_gap)
-    device_rates = structure.compensator.rates(sym.params.compensator, x[8:], forces.ctx)
+    device_rates = structure.compensator.rates(sym.params.compensator, x[structure.compensator_slice], forces.ctx)
     platform_rate = [0] if structure.platform_state else []
-    ode = ca.vertcat(qd, qdd, *device_rates, *platform_rate)
+    ode = ca.vertcat(qd, qdd, *device_rates, *_law_rates(structure, sym, forces), *platform_rate)
     tau = P["tau"]
     gap, gap_rate = forces.gap, forces.gap_rate
     # the smoothed complementarity solved for the force in closed form (capped_barrier):
@@ -547,10 +574,26 @@ def _equations(structure: ModelStructure, sym: _Symbols, forces: _Forces) -> tup
     return ode, alg, qdd
 
 
+def _law_rates(structure: ModelStructure, sym: _Symbols, forces: _Forces) -> list[Any]:
+    """The damping law's states' rates, isolator B's then C's (none for a law without states)."""
+    law = ISOLATOR_LAWS[structure.damping_law]
+    if not law.states:
+        return []
+    assert law.state_rates is not None  # register_law
+    P, x = sym.P, sym.x
+    rates: list[Any] = []
+    for i in range(2):
+        states = x[structure.law_slice(i)]
+        rates += list(
+            law.state_rates(forces.delta[i], forces.ddelta[i], states, P["K"], P["C"], P["w_v"], sym.params.law)
+        )
+    return rates
+
+
 def _outputs(structure: ModelStructure, sym: _Symbols, inputs: _Inputs, forces: _Forces, qdd: Any) -> dict[str, Any]:
     """:data:`OUTPUT_NAMES`, with the potentials of the smoothed force laws."""
     P, x = sym.P, sym.x
-    q, qd, xd = x[:4], x[4:8], x[8:]
+    q, qd, xd = x[:4], x[4:8], x[structure.compensator_slice]
     device, c = structure.compensator, sym.params.compensator
     g, m1, m2, m3 = P["g"], P["m1"], P["m2"], P["m3"]
     weight = (m2 * g, m3 * g)
@@ -575,6 +618,15 @@ def _outputs(structure: ModelStructure, sym: _Symbols, inputs: _Inputs, forces: 
         conservative_contact = weight[i] * capped_barrier(f.gap[i] / P["w_p"], P["f_cap"])
         dissipated -= (f.lam[i] - conservative_contact) * f.gap_rate[i]
     dissipated += device.dissipation(c, xd, f.ctx)
+    if law.states and law.state_energy is not None:
+        # what a law's states store (a compressed oil column) is potential, not loss: its rate comes off
+        rates = _law_rates(structure, sym, forces)
+        n = len(law.states)
+        for i in range(2):
+            states = x[structure.law_slice(i)]
+            stored = law.state_energy(states, sym.params.law)
+            V += stored
+            dissipated -= ca.dot(ca.gradient(stored, states), ca.vertcat(*rates[i * n : (i + 1) * n]))
     stroke = device.stroke(c, xd, f.ctx)[0]
     return output_table(
         P,
@@ -667,7 +719,7 @@ def _steady_response_at_start(
     # the fed-back payout changes the rope's length too, and its stiffness with it (a first-order
     # term: the static elongation times the stiffness change)
     # and a compensator's payout (an active drive's states are rows of the response)
-    s_c, v_c = structure.compensator.payout_offset(sym.params.compensator, x[8:])
+    s_c, v_c = structure.compensator.payout_offset(sym.params.compensator, x[structure.compensator_slice])
     K_r, dK_r, K_r0 = rope_stiffness(structure.length_dependent_stiffness, P, s_heave + s_c, v_heave + v_c)
     aux = _Inputs(zeta, dzeta, 0, s_heave + s_c, v_heave + v_c, v_heave, K_r, dK_r, K_r0)
     forces = _forces(structure, sym, aux, geometry, e0, rest, linearising=True)

@@ -21,7 +21,7 @@ The model asks the structure, never the kind, for four things:
 - the **rates** of its states (:meth:`~CompensatorStructure.rates`) and,
   for the energy checks, its potential and kinetic energy.
 
-A device's states follow the model's eight (``x[8:]``), in the order of
+A device's states follow the model's eight (``x[8:8 + n]``, before a law's own), in the order of
 :attr:`~CompensatorStructure.state_names`; they start at rest, in static
 equilibrium with the hanging load (:meth:`~CompensatorStructure.initial`).
 A new device is one file: a section class registered with

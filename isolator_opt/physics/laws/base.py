@@ -7,6 +7,11 @@ the law's extra parameters to the isolator force (N, compressive positive:
 pushes the body up and the plunger down). The smooth DAE calls it with the
 problem's smoothing width, the hybrid method with width 0 (exact ``|v|``).
 
+A law may carry differential states of its own, one set per isolator (a
+chamber's pressure, a valve spool): it then names them (:class:`LawState`),
+gives their rates and its force as functions of them, and the model appends
+them to the landing's states after a compensator's (isolator B's first).
+
 A new law is a file with one :class:`IsolatorLaw` passed to
 :func:`register_law`; then ``isolator.damping_law = "<name>"`` selects it,
 ``isolator.law_parameters`` sets its extra parameters (each becomes an entry
@@ -17,7 +22,7 @@ its default bounds on ``C`` from it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +31,13 @@ LawForce = Callable[[Any, Any, Any, Any, Any, bool, Mapping[str, Any]], Any]
 
 LawSpring = Callable[[Any, Any, Mapping[str, Any]], Any]
 """``(delta, stiffness, parameters) -> value``: the law's spring force (N) or its stored energy (J)."""
+
+LawStateFunction = Callable[[Any, Any, Sequence[Any], Any, Any, Any, Mapping[str, Any]], Any]
+"""``(delta, rate, states, stiffness, damping, velocity_width, parameters) -> value``: a law with states'
+force (N), or the list of its states' rates (in the states' scaled units per second)."""
+
+LawStateEnergy = Callable[[Sequence[Any], Mapping[str, Any]], Any]
+"""``(states, parameters) -> J``: the energy stored in a law's states (a compressed oil column's)."""
 
 LawCheck = Callable[[float, float, Mapping[str, float]], "str | None"]
 """``(stiffness, stroke, parameters) -> None`` when the numbers make a law, else what is wrong (one line)."""
@@ -63,6 +75,29 @@ class LawParameter:
 
 
 @dataclass(frozen=True)
+class LawState:
+    """A differential state a law carries in each isolator.
+
+    Attributes
+    ----------
+    name : str
+        Its name (the model's states are ``law_<name>_B`` and ``law_<name>_C``).
+    unit : str
+        The unit of the scaled state the DAE integrates (``"MPa"``: the state is the pressure over 1e6 Pa).
+    doc : str
+        One line: what it is.
+    scale : float
+        SI value of one unit of the state (1e6 for MPa): the state's absolute tolerance is the problem's
+        ``abstol`` in this unit, so choose a unit in which 1e-8 is negligible.
+    """
+
+    name: str
+    unit: str
+    doc: str
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
 class IsolatorLaw:
     """One isolator force law: its name, its damping coefficient's unit and bounds, its force.
 
@@ -95,7 +130,19 @@ class IsolatorLaw:
         reach must pass :attr:`check`).
     hybrid : bool
         Whether the hybrid (event-driven) method can run it: it holds a plunger fully extended until its
-        contact, which needs the law's force to vanish there (a preloaded spring does not).
+        contact, which needs the law's force to vanish there (a preloaded spring does not), and it has no
+        law's states.
+    states : tuple of LawState
+        The law's own differential states in each isolator (none: the force is :attr:`force`'s).
+    state_force, state_rates : callable, optional
+        :data:`LawStateFunction`, needed with :attr:`states`: the force the model uses (``force`` is then
+        the law's limit where its states follow at once, for plots and tables), and the states' rates.
+    state_energy : callable, optional
+        :data:`LawStateEnergy`: the energy the states store (None: none). The damper's dissipated power
+        is then ``(force - spring) rate`` less this energy's rate.
+    one_way : bool
+        Whether ``isolator.one_way_damper`` means something for this law (a problem asking for it with a
+        law that has none is refused).
     """
 
     name: str
@@ -110,6 +157,11 @@ class IsolatorLaw:
     check: LawCheck | None = None
     stiffness_cap: LawStiffnessCap | None = None
     hybrid: bool = True
+    states: tuple[LawState, ...] = ()
+    state_force: LawStateFunction | None = None
+    state_rates: LawStateFunction | None = None
+    state_energy: LawStateEnergy | None = None
+    one_way: bool = True
 
     def spring_force(self, delta: Any, stiffness: Any, parameters: Mapping[str, Any]) -> Any:
         """N: the force at rate 0 (the linear ``K delta`` unless the law has a spring of its own)."""
@@ -145,6 +197,10 @@ def register_law(law: IsolatorLaw) -> IsolatorLaw:
         raise ValueError(f"law {law.name!r}: damping bounds must be 0 < low <= high, got {law.damping_bounds}")
     if (law.spring is None) != (law.energy is None):
         raise ValueError(f"law {law.name!r}: a spring of its own needs its energy too (and the other way round)")
+    if law.states and (law.state_force is None or law.state_rates is None or law.hybrid):
+        raise ValueError(f"law {law.name!r}: a law with states needs state_force and state_rates, and hybrid False")
+    if not law.states and (law.state_force or law.state_rates or law.state_energy):
+        raise ValueError(f"law {law.name!r}: state_force, state_rates and state_energy need states")
     ISOLATOR_LAWS[law.name] = law
     return law
 

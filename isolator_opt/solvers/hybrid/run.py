@@ -361,8 +361,13 @@ def simulate_hybrid(
         raise ProblemError(
             "<problem>",
             "isolator.damping_law",
-            f"the hybrid method holds an unloaded plunger fully extended, where the {law.name} law's force is "
-            "not 0 (a preloaded spring): simulate() integrates it",
+            (
+                f"the hybrid method has no law's states, and the {law.name} law has its own"
+                if law.states
+                else f"the hybrid method holds an unloaded plunger fully extended, where the {law.name} law's "
+                "force is not 0 (a preloaded spring)"
+            )
+            + ": simulate() integrates it",
             hybrid_laws,
         )
     check_hybrid_run(problem)
