@@ -119,3 +119,14 @@ def test_what_it_cannot_do_is_refused_before_any_work() -> None:
         load_problem(
             "paper", ["isolator.damping_law=compressible_orifice", "isolator.law_parameters={bulk_modulus = 1.0}"]
         )
+
+
+def test_its_sensitivities_match_finite_differences(paper) -> None:
+    """The optimiser's forward sensitivities through the law's state: K, the orifice's area and the bulk
+    modulus against central differences of tight runs (the tolerances of the built-in laws' check)."""
+    from .test_optimize import _fd_check
+
+    problem = paper.replace(
+        isolator={"damping_law": "compressible_orifice", "damping": AREA, "law_parameters": (("bulk_modulus", 1e9),)}
+    )
+    _fd_check(problem, ("K", "C", "law_bulk_modulus"), (1e6, 1e-4, 1e9), ("a_G", "delta", "platform_force"))

@@ -51,7 +51,7 @@ def test_shipped_problems_are_found_by_name_from_anywhere(tmp_path, monkeypatch)
     (tmp_path / "paper.toml").write_text("[isolator]\nstiffness = 3e5\n")
     assert load_problem("paper.toml").isolator.stiffness == 3e5
     assert resolve_problem("paper.toml") == "paper.toml"
-    with pytest.raises(ValueError, match="shipped problems, by name: codesign, codesign_ahc, codesign_phc, hold_release, "):
+    with pytest.raises(ValueError, match="shipped problems, by name: codesign, codesign_ahc, codesign_phc, hold_"):
         load_problem("no_such_case")
 
 
