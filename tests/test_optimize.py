@@ -262,13 +262,17 @@ def test_extends_cycle_and_missing_base(tmp_path):
 
 
 def test_shipped_optimize_problems_load():
-    for name in ("size_isolator", "payout_schedule", "codesign", "robust_phase"):
+    for name in ("size_isolator", "payout_schedule", "codesign", "robust_phase", "codesign_ahc", "codesign_phc"):
         problem = load_problem(PROBLEMS / f"{name}.toml")
         for law in problem.optimize.damping_laws:
             space = design_space(problem, law)
             assert np.all(space.lower <= space.initial) and np.all(space.initial <= space.upper)
     robust = load_problem(PROBLEMS / "robust_phase.toml")
     assert robust.optimize.scenario_phases == 6 and robust.optimize.heave_feedback
+    # the co-designs at sea move the compensator's own numbers, which are the model's parameters
+    assert design_space(load_problem(PROBLEMS / "codesign_ahc.toml"), "linear").names[-1] == "ahc_gain"
+    phc = design_space(load_problem(PROBLEMS / "codesign_phc.toml"), "linear")
+    assert phc.names[-3:] == ("phc_gas_volume", "phc_precharge", "phc_orifice")
 
 
 def test_trust_region_accepts_only_better_designs():

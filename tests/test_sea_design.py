@@ -156,8 +156,24 @@ def max_hs_design():
         "optimize.kind=max_hs", "optimize.scenario_seeds=2", "optimize.exchange_rounds=3", "optimize.exchange_add=2",
         "optimize.smoothing_factors=[1.0]",
     )  # fmt: skip
+    lines: list[str] = []
     with process_pool(2) as pool:
-        return solve_sea_design(problem, "linear", executor=pool)
+        design = solve_sea_design(problem, "linear", executor=pool, progress=lines.append)
+    design.progress_lines = lines  # type: ignore[attr-defined] - for the test of the progress below
+    return design
+
+
+@pytest.mark.slow
+def test_a_sea_design_reports_each_round_as_it_goes(max_hs_design) -> None:
+    lines = max_hs_design.progress_lines
+    assert lines[0] == "linear: solve 1 on 2 realisations"
+    # every solve announced is followed by a line for each of its rounds, with status, objective, design, radius
+    solves = [i for i, line in enumerate(lines) if ": solve " in line]
+    assert len(solves) == len(max_hs_design.rounds)
+    for i in solves:
+        assert lines[i + 1].startswith(("  linearised round 1:", "  IPOPT solve 1:")), lines[i : i + 2]
+    rounds = [line for line in lines if line.startswith(("  linearised round", "  IPOPT solve"))]
+    assert all(all(f in line for f in (" objective ", "stiffness ", " hs ", "radius")) for line in rounds)
 
 
 @pytest.mark.slow

@@ -49,4 +49,6 @@ def _cmd_laws(args: argparse.Namespace) -> int:
         print(f"{law.name}: {law.doc}; C in {law.damping_unit}, default optimiser bounds [{low:g}, {high:g}]")
         for q in law.parameters:
             print(f"    law_parameters.{q.name} [{q.unit}] {q.doc} (default {q.default:g})")
+        for state in law.states:
+            print(f"    state {state.name} [{state.unit}] {state.doc} (one in each isolator)")
     return 0

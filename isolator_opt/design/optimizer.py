@@ -64,6 +64,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -308,6 +309,7 @@ def solve_design(
     scenarios: list[Problem] | None = None,
     start: np.ndarray | None = None,
     executor: concurrent.futures.Executor | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> SolveResult:
     """Solve the minimax design NLP for one design space by IPOPT, with continuation on the smoothing.
 
@@ -328,6 +330,9 @@ def solve_design(
     executor : concurrent.futures.Executor, optional
         Where the scenarios' runs go (worker processes, a Dask client's
         executor); default: in this process. The iterates are the same.
+    progress : callable, optional
+        Called with one line per round (its status, objective, trust radius
+        and wall time), for a command line to show; nothing is printed here.
 
     Returns
     -------
@@ -350,7 +355,7 @@ def solve_design(
     start_all = time.perf_counter()
     for factor in o.smoothing_factors:
         smoothed = None if scenarios is None else [with_smoothing(sc, factor) for sc in scenarios]
-        stage = _Stage(with_smoothing(problem, factor), space, shifts, factor, history, smoothed, executor)
+        stage = _Stage(with_smoothing(problem, factor), space, shifts, factor, history, smoothed, executor, progress)
         if not stage.start(w, sigma):
             break  # the last stage's design cannot be integrated at this smoothing: not converged
         if not _linearised(stage) or not stage.linearised_rounds():
@@ -437,7 +442,9 @@ class _Stage:
         history: list[StageRecord],
         scenarios: list[Problem] | None = None,
         executor: concurrent.futures.Executor | None = None,
+        progress: Callable[[str], None] | None = None,
     ) -> None:
+        self.progress = progress
         self.problem = problem
         self.space = space
         self.factor = factor
@@ -803,6 +810,7 @@ class _Stage:
                 solver_messages=CapturedText(lines=step.messages + messages).summary(),
             )
         )
+        self._note(f"linearised round {round_}")
 
     def _record(self, result: _Solve, round_: int, accepted: bool, wall: float, runs: int) -> None:
         self.history.append(
@@ -822,6 +830,18 @@ class _Stage:
                 accepted=accepted,
                 solver_messages=CapturedText(lines=result.messages).summary(),
             )
+        )
+        self._note(f"IPOPT solve {round_}")
+
+    def _note(self, what: str) -> None:
+        """One line on the round just recorded (its status, objective, design, trust radius, wall time)."""
+        if self.progress is None:
+            return
+        h = self.history[-1]
+        design = ", ".join(f"{label} {value:.4g}" for label, value in zip(self.space.labels, h.design, strict=True))
+        self.progress(
+            f"  {what}: {h.status}, objective {h.objective_g:.5g}, {design}, radius {h.trust_radius:.3g}, "
+            f"{h.wall_time_s:.1f} s"
         )
 
 

@@ -345,7 +345,12 @@ def solve_sea_design(
         note(f"{law}: solve {round_} on {len(retained)} realisations")
         t0 = time.perf_counter()
         solve = solve_design(
-            base, space, scenarios=scenario_problems(base, retained, smooth_trigger=smooth), start=w, executor=executor
+            base,
+            space,
+            scenarios=scenario_problems(base, retained, smooth_trigger=smooth),
+            start=w,
+            executor=executor,
+            progress=progress,
         )
         broken = _broken_scenarios(solve, retained)
         # discard the scenario broken most while the guarantee allows it, and solve again
@@ -363,6 +368,7 @@ def solve_sea_design(
                 scenarios=scenario_problems(base, retained, smooth_trigger=smooth),
                 start=solve.w,
                 executor=executor,
+                progress=progress,
             )
             broken = _broken_scenarios(solve, retained)
         w = solve.w
