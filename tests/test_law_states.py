@@ -130,3 +130,18 @@ def test_its_sensitivities_match_finite_differences(paper) -> None:
         isolator={"damping_law": "compressible_orifice", "damping": AREA, "law_parameters": (("bulk_modulus", 1e9),)}
     )
     _fd_check(problem, ("K", "C", "law_bulk_modulus"), (1e6, 1e-4, 1e9), ("a_G", "delta", "platform_force"))
+
+
+def test_the_memory_estimate_counts_the_law_s_and_a_device_s_states() -> None:
+    """A run's memory estimate holds every state the model has (the built model's, counted here)."""
+    from isolator_opt.physics.model import ModelStructure, build_model
+    from isolator_opt.solvers.budget import state_values
+
+    for overrides in (
+        [],
+        ["isolator.damping_law=compressible_orifice", f"isolator.damping={AREA}"],
+        ["isolator.damping_law=compressible_orifice", f"isolator.damping={AREA}", "compensator.kind=passive_active"],
+    ):
+        problem = load_problem("paper", overrides)
+        model = build_model(ModelStructure.from_problem(problem))
+        assert state_values(problem) == model.dae["x"].numel() + model.dae["z"].numel(), overrides

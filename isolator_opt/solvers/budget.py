@@ -17,13 +17,20 @@ from dataclasses import dataclass
 from ..config import Problem
 from ..errors import ProblemError
 
-__all__ = ["MEMORY_LIMIT_BYTES", "RunEstimate", "check_hybrid_run", "check_run", "check_sensitivity_run"]
+__all__ = [
+    "MEMORY_LIMIT_BYTES",
+    "RunEstimate",
+    "check_hybrid_run",
+    "check_run",
+    "check_sensitivity_run",
+    "state_values",
+]
 
 MEMORY_LIMIT_BYTES = 2 * 1024**3
 """Bytes one landing may hold (2 GiB: a sweep runs one landing per core of a 24 GiB, 2-core machine with room)."""
 
 STATE_VALUES = 10
-"""States and algebraic variables per output point (8 + 2)."""
+"""States and algebraic variables per output point without devices (8 + 2): :func:`state_values` adds theirs."""
 OUTPUT_VALUES = {"all": 30, "metrics": 22}
 """Output rows per point (the 2-vectors count twice): every output, or those the metrics need."""
 COPIES = 3
@@ -45,6 +52,16 @@ class RunEstimate:
     def gib(self) -> float:
         """The bytes in GiB."""
         return self.bytes / 1024**3
+
+
+def state_values(problem: Problem) -> int:
+    """States and algebraic variables per output point: the body's, a compensator's (and the platform's
+    constant that comes with one), the damping law's own in each isolator."""
+    from ..physics.laws import ISOLATOR_LAWS
+
+    device = len(problem.compensator.structure().state_names)
+    law = 2 * len(ISOLATOR_LAWS[problem.isolator.damping_law].states)
+    return STATE_VALUES + device + int(device > 0) + law
 
 
 def _points(duration: float, interval: float) -> int:
@@ -73,7 +90,7 @@ def check_run(problem: Problem, outputs: str = "all", source: str = "<problem>")
         Whom the error names (the problem file, for the CLI).
     """
     s = problem.solver
-    per_point = 8 * COPIES * (STATE_VALUES + OUTPUT_VALUES[outputs])
+    per_point = 8 * COPIES * (state_values(problem) + OUTPUT_VALUES[outputs])
     main = _points(s.duration, s.output_interval)
     estimate = RunEstimate(main, main * per_point)
     if estimate.bytes > MEMORY_LIMIT_BYTES:
@@ -104,7 +121,7 @@ def check_run(problem: Problem, outputs: str = "all", source: str = "<problem>")
 def check_hybrid_run(problem: Problem, source: str = "<problem>") -> RunEstimate:
     """The estimate of one hybrid landing (samples on the grid and after every event); ProblemError past the limit."""
     s = problem.solver
-    per_point = 8 * COPIES * (STATE_VALUES + OUTPUT_VALUES["all"] + 6)  # the six multipliers too
+    per_point = 8 * COPIES * (state_values(problem) + OUTPUT_VALUES["all"] + 6)  # the six multipliers too
     dense = int(round(s.refine_window / s.refine_interval)) if s.refine_interval > 0 else 0
     points = _points(s.duration, s.output_interval) + EVENTS_ASSUMED * (2 + dense)
     estimate = RunEstimate(points, points * per_point)
@@ -124,7 +141,7 @@ def check_sensitivity_run(problem: Problem, n_directions: int, source: str = "<p
     """The estimate of one of the optimiser's sensitivity runs (``n_directions`` design variables)."""
     o = problem.optimize
     columns = 1 + n_directions
-    per_point = 8 * COPIES * columns * (STATE_VALUES + OUTPUT_VALUES["metrics"])
+    per_point = 8 * COPIES * columns * (state_values(problem) + OUTPUT_VALUES["metrics"])
     points = _points(problem.solver.duration, o.sample_interval)
     estimate = RunEstimate(points, points * per_point)
     if estimate.bytes > MEMORY_LIMIT_BYTES:
