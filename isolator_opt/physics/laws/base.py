@@ -87,8 +87,9 @@ class LawState:
     doc : str
         One line: what it is.
     scale : float
-        SI value of one unit of the state (1e6 for MPa): the state's absolute tolerance is the problem's
-        ``abstol`` in this unit, so choose a unit in which 1e-8 is negligible.
+        SI value of one unit of the state (1e6 for MPa), the factor the law's own equations apply: the
+        state's absolute tolerance is the problem's ``abstol`` in this unit, so choose a unit in which 1e-8
+        is negligible. Every state is 0 at rest (rate 0, the plunger hanging on its extension stop).
     """
 
     name: str
