@@ -48,6 +48,22 @@ def test_the_orifice_flow_inverts_the_smoothed_square(u: float, width: float) ->
     assert float(plunger_rate_of_flow(s, width)) == pytest.approx(u, rel=1e-9, abs=1e-12)
 
 
+@settings(max_examples=200, deadline=None)
+@given(
+    pressure_mpa=st.floats(-100.0, 100.0, allow_nan=False),
+    rate=st.floats(-3.0, 3.0, allow_nan=False),
+)
+def test_the_orifice_only_dissipates(pressure_mpa: float, rate: float) -> None:
+    """The orifice's power ``Q p`` is never negative: the flow runs down the pressure, whatever the rate; the
+    pressure's rate is the piston's displacement less that flow (Merritt's continuity)."""
+    width, beta, volume, a_p = 2.5e-4, PARAMS["bulk_modulus"], PARAMS["oil_volume"], PARAMS["piston_area"]
+    (dp,) = state_rates(0.0, rate, [pressure_mpa], 2e5, AREA, width, PARAMS)
+    flow = a_p * rate - float(dp) * PRESSURE_UNIT * volume / beta  # m3/s through the orifice
+    assert flow * pressure_mpa * PRESSURE_UNIT >= -1e-9
+    if pressure_mpa == 0.0:
+        assert flow == pytest.approx(0.0, abs=1e-15)
+
+
 @pytest.mark.parametrize("rate", [-0.4, -1e-3, 0.0, 2e-4, 0.3, 1.5])
 def test_in_steady_flow_the_force_is_the_incompressible_orifice_s(rate: float) -> None:
     width, k, delta = 2.5e-4, 2e5, 0.3
@@ -145,3 +161,19 @@ def test_the_memory_estimate_counts_the_law_s_and_a_device_s_states() -> None:
         problem = load_problem("paper", overrides)
         model = build_model(ModelStructure.from_problem(problem))
         assert state_values(problem) == model.dae["x"].numel() + model.dae["z"].numel(), overrides
+
+
+def test_an_integrator_with_too_few_tolerances_is_refused() -> None:
+    """casadi reads a short ``abstolv`` past its end (a tight run here hung, failed or passed from one process to
+    the next): the integrator's builder refuses one that does not give every state and algebraic variable."""
+    from isolator_opt.physics.model import ModelStructure, build_model
+    from isolator_opt.solvers.casadi_tools import idas_integrator, idas_options, output_grid
+
+    problem = load_problem("paper", ["isolator.damping_law=compressible_orifice", f"isolator.damping={AREA}"])
+    structure = ModelStructure.from_problem(problem)
+    model = build_model(structure)
+    grid = output_grid(1.0, 0.1)
+    with pytest.raises(ValueError, match="abstolv has 10 entries, the DAE 12"):
+        idas_integrator("short", model.dae, grid, idas_options(1e-6, 1e-8, 1000, False))
+    whole = idas_options(1e-6, 1e-8, 1000, False, device_states=structure.device_states)
+    idas_integrator("whole", model.dae, grid, whole)

@@ -34,7 +34,7 @@ from isolator_opt.design.study import run_design_study, tight, verify
 from isolator_opt.design.verification import SMOOTH_TOLERANCES, all_ok, check_constraints, objective_value
 from isolator_opt.errors import ProblemError
 from isolator_opt.physics.model import ModelStructure, build_model
-from isolator_opt.solvers.casadi_tools import idas_options, output_grid
+from isolator_opt.solvers.casadi_tools import idas_integrator, idas_options, output_grid
 from isolator_opt.solvers.sensitivity import Directions, simulate_sensitivities
 from isolator_opt.solvers.simulate import simulate
 
@@ -51,7 +51,8 @@ def _plain_outputs(model, p, duration, interval=5e-3):
     at a touchdown, the sensitivities 0.07 %, measured against 1e-10 runs).
     """
     grid = output_grid(duration, interval)
-    integrator = ca.integrator("fd", "idas", model.dae, 0.0, grid[1:], idas_options(1e-10, 1e-12, 100000, False))
+    opts = idas_options(1e-10, 1e-12, 100000, False, device_states=model.structure.device_states)
+    integrator = idas_integrator("fd", model.dae, grid, opts)
     x0, z0 = model.initial_state(p)
     run = integrator(x0=x0, z0=z0, p=p)
     xs = ca.horzcat(x0, run["xf"])

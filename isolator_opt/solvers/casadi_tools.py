@@ -149,6 +149,11 @@ def idas_integrator(name: str, dae: dict[str, Any], grid: np.ndarray, opts: dict
     (:func:`speed_notes`).
     """
     casadi_hotpath.install()  # once per process: casadi's per-call clock() and Ctrl-C check out of the way
+    n = dae["x"].numel() + dae["z"].numel()
+    if "abstolv" in opts and len(opts["abstolv"]) != n:
+        # casadi 3.8 does not check it: a short vector is read past its end (measured: a tight run that
+        # hung, failed or passed from one process to the next)
+        raise ValueError(f"abstolv has {len(opts['abstolv'])} entries, the DAE {n} states and algebraic variables")
     plain_opts = {k: v for k, v in opts.items() if k not in ("jit", "compiler", "jit_options")}
     plain = ca.integrator(name, "idas", dae, float(grid[0]), grid[1:], plain_opts)
     if not opts.get("jit"):
