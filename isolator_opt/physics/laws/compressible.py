@@ -48,7 +48,7 @@ import casadi as ca
 
 from . import constant_force, hydropneumatic  # noqa: F401 - registered first: the laws without states lead
 from .base import IsolatorLaw, LawParameter, LawState, register_law
-from .orifice import DISCHARGE_COEFFICIENT
+from .orifice import OIL_PARAMETERS
 
 PRESSURE_UNIT = 1e6
 """Pa per unit of the law's state (MPa)."""
@@ -113,21 +113,7 @@ COMPRESSIBLE_ORIFICE = register_law(
         doc="K delta + A_p p, the chamber pressure p a state: compressible oil through an orifice of area C",
         damping_check="positive",  # an orifice of no area: no flow, no law
         parameters=(
-            LawParameter("piston_area", "m2", "piston area A_p that displaces the oil", 0.1, bounds=(1e-4, 10.0)),
-            LawParameter(
-                "discharge_coefficient",
-                "-",
-                "discharge coefficient C_d (sharp-edged: 0.611)",
-                DISCHARGE_COEFFICIENT,
-                bounds=(0.1, 1.0),
-            ),
-            LawParameter(
-                "fluid_density",
-                "kg/m3",
-                "oil density rho (mineral oil ISO VG 32-46: 870)",
-                870.0,
-                bounds=(500.0, 2000.0),
-            ),
+            *OIL_PARAMETERS,
             LawParameter(
                 "bulk_modulus",
                 "Pa",

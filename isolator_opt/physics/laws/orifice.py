@@ -103,6 +103,19 @@ def linear_check_force(
     return stiffness * delta + damping * (r * rate + (1.0 - r) * smooth_max0(rate, velocity_width))
 
 
+OIL_PARAMETERS = (
+    LawParameter("piston_area", "m2", "piston area A_p that displaces the oil", 0.1, bounds=(1e-4, 10.0)),
+    LawParameter(
+        "discharge_coefficient", "-", "discharge coefficient C_d (sharp-edged: 0.611)", DISCHARGE_COEFFICIENT,
+        bounds=(0.1, 1.0),
+    ),
+    LawParameter(
+        "fluid_density", "kg/m3", "oil density rho (mineral oil ISO VG 32-46: 870)", 870.0, bounds=(500.0, 2000.0)
+    ),
+)  # fmt: skip
+"""The piston and the oil of an orifice damper: the parameters every orifice law has, in this order."""
+
+
 ORIFICE = register_law(
     IsolatorLaw(
         name="orifice",
@@ -112,21 +125,7 @@ ORIFICE = register_law(
         doc="K delta + A_p dp(Q), Bernoulli orifice of area C (m2), check valve, relief valve",
         damping_check="positive",  # an orifice of no area: no flow, no law
         parameters=(
-            LawParameter("piston_area", "m2", "piston area A_p that displaces the oil", 0.1, bounds=(1e-4, 10.0)),
-            LawParameter(
-                "discharge_coefficient",
-                "-",
-                "discharge coefficient C_d (sharp-edged: 0.611)",
-                DISCHARGE_COEFFICIENT,
-                bounds=(0.1, 1.0),
-            ),
-            LawParameter(
-                "fluid_density",
-                "kg/m3",
-                "oil density rho (mineral oil ISO VG 32-46: 870)",
-                870.0,
-                bounds=(500.0, 2000.0),
-            ),
+            *OIL_PARAMETERS,
             LawParameter(
                 "rebound_area_ratio",
                 "-",
